@@ -1,0 +1,1 @@
+"""Blade-section aerodynamics (Xiong & Yu section 2.6)."""

@@ -1,0 +1,1 @@
+"""Blade structural models: rigid (rigid.py) and finite-element (elastic.py)."""

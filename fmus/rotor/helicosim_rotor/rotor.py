@@ -1,0 +1,257 @@
+"""The rotor: N_b blades in their rotating frames, driven by hub motion.
+
+Module structure after OpenFAST's framework: `RotorModel(params)` is init;
+`solve_periodic(junction)` is the periodic "update states + calc outputs" of the
+partition iteration (section 3 (b): for a given periodic hub motion, the
+quasi-linearization yields the periodic rotor response and the periodic hub
+force f_HF(t)); `start_transient` / `step_transient` / `transient_outputs` march
+in time.
+
+Blade k (k = 0..N_b-1 here, 1-based in all outputs) sits at psi_k = Omega t +
+2 pi k / N_b. Its loads are summed in R0 through the frame orientation of eq. (1)
+(with the hub rotation) to give the hub loads on the fuselage.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import harmonics
+from .aero.quasi_steady import Airfoil
+from .blade.base import BladeEnvironment, Controls, RotorContext
+from .blade.rigid import RigidBlade
+from .inflow import InflowModel
+from .kinematics import HubMotion, frame_kinematics
+from .parameters import H_MAX, MAX_BLADES, validate
+from .periodic import PeriodicProblem, solve_periodic
+from .transient import GeneralizedAlpha
+
+JUNCTION = ("x", "y", "z", "rx", "ry", "rz")
+LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+OBSERVABLES = ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag",
+               "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist")
+
+
+def build_blade(p: dict):
+    model = p["rotor.blade.model"]
+    locked = p["rotor.root.locked"]
+    if model == "rigid":
+        return RigidBlade(radius=p["rotor.radius"], hinge_offset=p["rotor.root.hinge_offset"],
+                          mass_per_length=p["rotor.blade.mass_per_length"], chord=p["rotor.blade.chord"],
+                          flap_stiffness=p["rotor.root.flap_stiffness"],
+                          flap_damping=p["rotor.root.flap_damping"],
+                          flap_locked="flap" in locked, root_cutout=p["rotor.root_cutout"])
+    from .blade.elastic import ElasticBlade   # issue 3
+    return ElasticBlade.from_parameters(p)
+
+
+@dataclass
+class PeriodicSolution:
+    """One period of rotor response and hub loads (the periodic exchange)."""
+    success: bool
+    message: str
+    nit: int
+    step_history: list
+    hub_loads: dict          # name -> (mean, cos[N], sin[N]) in R0
+    blades: list             # per blade: name -> (mean, cos, sin), functions of blade 1's azimuth
+    thrust: float            # period-mean aerodynamic thrust [N]
+    lambda_i: float          # mean induced inflow ratio
+    lambda_total: float
+    mu: float
+    psi: np.ndarray          # collocation azimuths
+    hub_samples: np.ndarray  # (n_t, 6) hub loads at the collocation azimuths
+
+
+class RotorModel:
+    def __init__(self, params: dict):
+        self.p = p = validate(params)
+        self.nb = p["rotor.blades"]
+        self.omega = p["rotor.omega"]
+        self.R = p["rotor.radius"]
+        self.N = p["solver.harmonics"]
+        V, aF = p["flight.speed"], p["flight.shaft_tilt"]
+        tip = self.omega * self.R
+        self.mu = V * np.cos(aF) / tip
+        mu_z = V * np.sin(aF) / tip
+        inflow_model = p["flight.inflow.model"]
+        fixed_ratio = p["flight.inflow.ratio"]
+        if p["flight.density"] == 0.0 and inflow_model != "fixed":
+            inflow_model, fixed_ratio = "fixed", 0.0      # vacuum: no thrust, no induced flow
+        self.inflow = InflowModel(inflow_model, self.mu, mu_z, fixed_ratio)
+        self.context = RotorContext(
+            blades=self.nb, radius=self.R, omega=self.omega, density=p["flight.density"],
+            root_cutout=p["rotor.root_cutout"],
+            controls=Controls(p["flight.theta0"], p["flight.theta1c"], p["flight.theta1s"],
+                              p["rotor.blade.twist"], p["flight.theta0_station"]),
+            airfoil=Airfoil(p["rotor.blade.lift_slope"], p["rotor.blade.cd0"]),
+            inflow=self.inflow,
+            # air relative to the helicopter: x aft, down through a forward-tilted disk
+            air_velocity_R0=np.array([V * np.cos(aF), 0.0, -V * np.sin(aF)]))
+        self.blade = build_blade(p)
+        # collocation grid: a multiple of N_b so that every blade sees the same discrete
+        # problem shifted by whole steps (fixed-frame filtering holds to round-off)
+        steps = p["solver.steps_per_rev"]
+        self.nt = self.nb * int(np.ceil(steps / self.nb))
+        self._warm = None               # (q, lambda0) of the last periodic solution
+        self.transient = None
+
+    # -- environment ------------------------------------------------------------------
+    def environment(self, t: np.ndarray, hub: HubMotion, lambda0) -> BladeEnvironment:
+        """Samples of shape (N_b,) + t.shape; hub arrays broadcast to t.shape + (3,)."""
+        t = np.asarray(t, dtype=float)
+        psi = self.omega * t[None, ...] + 2.0 * np.pi * np.arange(self.nb).reshape((-1,) + (1,) * t.ndim) / self.nb
+        hub_b = HubMotion(*(np.broadcast_to(np.asarray(getattr(hub, f)), t.shape + (3,))[None, ...]
+                            for f in ("disp", "rot", "vel", "rot_rate", "acc", "rot_acc")))
+        frame = frame_kinematics(psi, self.omega, hub_b)
+        air = np.einsum("...ji,j->...i", frame.E, self.context.air_velocity_R0)
+        return BladeEnvironment(psi=psi, frame=frame, air=air, lambda0=lambda0, rotor=self.context)
+
+    def hub_from_coefficients(self, junction: np.ndarray, psi: np.ndarray) -> HubMotion:
+        """Hub motion at azimuths psi from junction coefficients (6, 1 + 2 N)."""
+        N = (junction.shape[1] - 1) // 2
+        mean, cos, sin = junction[:, 0], junction[:, 1:N + 1], junction[:, N + 1:]
+        w = self.omega
+        d0 = harmonics.evaluate(mean, cos, sin, psi, 0).T
+        d1 = w * harmonics.evaluate(mean, cos, sin, psi, 1).T
+        d2 = w * w * harmonics.evaluate(mean, cos, sin, psi, 2).T
+        return HubMotion(d0[:, :3], d0[:, 3:], d1[:, :3], d1[:, 3:], d2[:, :3], d2[:, 3:])
+
+    def _loads_R0(self, q, qd, qdd, env) -> np.ndarray:
+        """Hub loads summed over blades, R0, shape sample-shape-without-blades + (6,)."""
+        L = self.blade.loads(q, qd, qdd, env)
+        E = env.frame.E
+        F = np.einsum("...ij,...j->...i", E, L.force).sum(axis=0)
+        M = np.einsum("...ij,...j->...i", E, L.moment).sum(axis=0)
+        return np.concatenate([F, M], axis=-1)
+
+    def _observables(self, q, qd, qdd, env) -> dict:
+        obs = self.blade.observables(q, qd, qdd, env)
+        shape = np.shape(env.psi)
+        return {name: np.asarray(obs.get(name, np.zeros(shape)), dtype=float) for name in OBSERVABLES}
+
+    # -- periodic ---------------------------------------------------------------------
+    def solve_periodic(self, junction: np.ndarray | None = None) -> PeriodicSolution:
+        """Periodic response to junction motion coefficients (6, 1 + 2 N) (None: hub still)."""
+        nt, nb, n = self.nt, self.nb, self.blade.ndof
+        psi = harmonics.grid(nt)
+        t = psi / self.omega
+        if junction is None:
+            junction = np.zeros((6, 1 + 2 * self.N))
+        hub = self.hub_from_coefficients(np.asarray(junction, dtype=float), psi)
+        env_real = self.environment(t, hub, 0.0)
+
+        def blade_residual(q, qd, qdd, lambda0):
+            env_real.lambda0 = lambda0
+            return self.blade.residual(q, qd, qdd, env_real)
+
+        momentum = self.inflow.momentum_residual if self.inflow.iterated else None
+        scale = getattr(self.blade, "residual_scale", None)
+        if scale is None:
+            scale = self._default_residual_scale()
+        problem = PeriodicProblem(nb, nt, n, self.omega, blade_residual, momentum,
+                                  self.context.thrust_scale, scale)
+        if self._warm is not None and self._warm[0].shape == (nb, nt, n):
+            q0, lam0 = self._warm
+        else:
+            q0 = self.blade.initial_guess(env_real)
+            lam0 = self._initial_lambda()
+        res = solve_periodic(problem, q0, lam0, tol=self.p["solver.newton_tolerance"],
+                             max_iter=self.p["solver.newton_max_iterations"])
+        if res.success:
+            self._warm = (res.q.copy(), res.lambda0)
+        env_real.lambda0 = res.lambda0
+        hub_samples = self._loads_R0(res.q, res.qd, res.qdd, env_real)        # (nt, 6)
+        _, thrust = self.blade.residual(res.q, res.qd, res.qdd, env_real)
+        obs = self._observables(res.q, res.qd, res.qdd, env_real)             # (nb, nt)
+        N = self.N
+        hub_loads = {}
+        for i, name in enumerate(LOADS):
+            hub_loads[name] = harmonics.coefficients(hub_samples[:, i], N)
+        blades = []
+        for k in range(nb):
+            blades.append({name: harmonics.coefficients(obs[name][k], N) for name in OBSERVABLES})
+        lam = float(np.real(res.lambda0))
+        return PeriodicSolution(
+            success=res.success, message=res.message, nit=res.nit, step_history=res.step_history,
+            hub_loads=hub_loads, blades=blades, thrust=float(np.sum(np.mean(np.real(thrust), axis=1))),
+            lambda_i=lam, lambda_total=self.inflow.mu_z + lam, mu=self.mu, psi=psi, hub_samples=hub_samples)
+
+    def _default_residual_scale(self):
+        # a generalized force of the size of the centrifugal flap moment of 1 rad
+        m = self.p["rotor.blade.mass_per_length"]
+        return m * self.R ** 3 / 3.0 * self.omega ** 2
+
+    def _initial_lambda(self) -> float:
+        """Hover/Glauert momentum value for the blade-element thrust of an untwisted-equivalent rotor."""
+        if not self.inflow.iterated:
+            return self.inflow.fixed_ratio
+        p = self.p
+        sigma = self.nb * p["rotor.blade.chord"] / (np.pi * self.R)
+        a = p["rotor.blade.lift_slope"]
+        c = self.context.controls
+        theta75 = c.theta0 + c.twist * (0.75 - c.theta0_station)
+        lam = 0.05
+        for _ in range(50):
+            CT = 0.5 * sigma * a * (theta75 / 3.0 * (1 + 1.5 * self.mu ** 2) - (self.inflow.mu_z + lam) / 2.0)
+            lam = 0.5 * lam + 0.5 * self.inflow.solve_momentum(CT)
+        return float(lam)
+
+    # -- transient --------------------------------------------------------------------
+    def start_transient(self, t0: float = 0.0, rho_inf: float = 0.9):
+        n = self.blade.ndof
+        z = np.zeros((self.nb, n))
+        self.transient = {"t": float(t0), "q": z.copy(), "qd": z.copy(), "qdd": z.copy(), "a": z.copy(),
+                          "lambda0": self._initial_lambda(), "rho_inf": rho_inf}
+
+    def step_transient(self, t: float, h: float, hub: HubMotion) -> None:
+        """March from t to t + h with the hub motion held constant (zero-order hold)."""
+        st = self.transient
+        if st is None:
+            self.start_transient(t)
+            st = self.transient
+        integrator = GeneralizedAlpha(st["rho_inf"])
+        dt_max = 2.0 * np.pi / (self.omega * self.p["solver.steps_per_rev"])
+        nsub = max(1, int(np.ceil(h / dt_max - 1e-9)))
+        dt = h / nsub
+        tt = t
+        for _ in range(nsub):
+            env = self.environment(np.asarray(tt + dt), hub, st["lambda0"])
+
+            def residual(q, qd, qdd):
+                R, _ = self.blade.residual(q, qd, qdd, env)
+                return R
+
+            st["q"], st["qd"], st["qdd"], st["a"], _ = integrator.step(
+                residual, st["q"], st["qd"], st["qdd"], st["a"], dt, tol=self.p["solver.newton_tolerance"])
+            if self.inflow.iterated:
+                # Pitt-Peters uniform dynamic inflow: (8/3pi)/Omega dlambda/dt = C_T - 2 V lambda,
+                # whose equilibrium is the momentum balance of the periodic solver
+                _, thrust = self.blade.residual(st["q"], st["qd"], st["qdd"], env)
+                CT = float(np.sum(np.real(thrust))) / self.context.thrust_scale
+                g = float(np.real(self.inflow.momentum_residual(st["lambda0"], CT)))
+                st["lambda0"] -= dt * self.omega * (3.0 * np.pi / 8.0) * g
+            tt += dt
+        st["t"] = t + h
+
+    def transient_outputs(self, hub: HubMotion) -> dict:
+        st = self.transient
+        env = self.environment(np.asarray(st["t"]), hub, st["lambda0"])
+        loads = self._loads_R0(st["q"], st["qd"], st["qdd"], env)
+        _, thrust = self.blade.residual(st["q"], st["qd"], st["qdd"], env)
+        obs = self._observables(st["q"], st["qd"], st["qdd"], env)
+        return {"loads": loads, "thrust": float(np.sum(np.real(thrust))), "lambda_i": float(st["lambda0"]),
+                "observables": obs, "azimuth": float(np.mod(self.omega * st["t"], 2 * np.pi))}
+
+    # -- state ------------------------------------------------------------------------
+    def get_state(self):
+        return copy.deepcopy({"warm": self._warm, "transient": self.transient})
+
+    def set_state(self, state):
+        state = copy.deepcopy(state)
+        self._warm = state["warm"]
+        self.transient = state["transient"]
+
+
+__all__ = ["RotorModel", "PeriodicSolution", "JUNCTION", "LOADS", "OBSERVABLES", "MAX_BLADES", "H_MAX"]

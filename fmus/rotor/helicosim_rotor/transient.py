@@ -1,0 +1,62 @@
+"""Implicit time marching of the nonlinear blade equations (eq. 30).
+
+Generalized-alpha (Chung & Hulbert 1993, in the form of Arnold & Bruls 2007 that
+enforces eq. (30) exactly at the step ends), with Newton iterations per step.
+Second-order accurate; rho_inf < 1 damps the highest (numerical) frequencies
+without touching the rotor's low-frequency response. The blades are independent
+given the inflow, so each blade solves its own ndof x ndof Newton system.
+The Newton matrix M + gamma' h C + beta' h^2 K is taken by complex-step
+differentiation of the residual along each DOF.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+CSTEP = 1e-30
+
+
+@dataclass
+class GeneralizedAlpha:
+    rho_inf: float = 0.9
+
+    def __post_init__(self):
+        r = self.rho_inf
+        self.alpha_m = (2 * r - 1) / (r + 1)
+        self.alpha_f = r / (r + 1)
+        self.gamma = 0.5 + self.alpha_f - self.alpha_m
+        self.beta = 0.25 * (self.gamma + 0.5) ** 2
+
+    def step(self, residual: Callable, q, qd, qdd, a, h: float, *, tol: float = 1e-10, max_iter: int = 20):
+        """Advance (q, qd, qdd, a) of shape (nb, ndof) over h; residual(q, qd, qdd) -> (nb, ndof)."""
+        am, af, g, b = self.alpha_m, self.alpha_f, self.gamma, self.beta
+        n = q.shape[-1]
+        c = (1 - af) / (1 - am)                      # d a_{n+1} / d qdd_{n+1}
+        qdd_new = qdd.copy()
+
+        def predict(x):
+            a_new = (af * qdd + (1 - af) * x - am * a) / (1 - am)
+            q_new = q + h * qd + h * h * ((0.5 - b) * a + b * a_new)
+            qd_new = qd + h * ((1 - g) * a + g * a_new)
+            return q_new, qd_new, a_new
+
+        if n == 0:
+            return q, qd, qdd, a, 0
+        for it in range(1, max_iter + 1):
+            q_new, qd_new, a_new = predict(qdd_new)
+            R = residual(q_new, qd_new, qdd_new)
+            J = np.zeros(q.shape + (n,))
+            for j in range(n):
+                e = np.zeros(n, dtype=complex)
+                e[j] = 1j * CSTEP
+                Rc = residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e)
+                J[..., :, j] = np.imag(Rc) / CSTEP
+            dx = -np.linalg.solve(J, R[..., None])[..., 0]
+            qdd_new = qdd_new + dx
+            scale = 1.0 + np.max(np.abs(qdd_new))
+            if np.max(np.abs(dx)) <= tol * scale:
+                break
+        q_new, qd_new, a_new = predict(qdd_new)
+        return q_new, qd_new, qdd_new, a_new, it
