@@ -24,6 +24,13 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def cross(a, b):
+    """a x b over the last axis (numpy's cross is dominated by axis bookkeeping for small arrays)."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], -1)
+
+
 def skew(v: np.ndarray) -> np.ndarray:
     """[v]x with [v]x u = v x u, for v of shape (..., 3)."""
     v = np.asarray(v)
@@ -85,7 +92,7 @@ def frame_kinematics(psi_k: np.ndarray, omega: float, hub: HubMotion) -> FrameKi
     E = Rh @ rz(psi_k)
     shaft = Rh[..., :, 2]                                   # hub z axis in R0
     w0 = hub.rot_rate + omega * shaft                       # angular velocity of R1 in R0
-    a0 = hub.rot_acc + omega * np.cross(hub.rot_rate, shaft)  # d/dt of (Omega * shaft)
+    a0 = hub.rot_acc + omega * cross(hub.rot_rate, shaft)  # d/dt of (Omega * shaft)
     Et = np.swapaxes(E, -1, -2)
 
     def to_r1(v):

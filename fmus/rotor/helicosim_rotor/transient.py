@@ -47,12 +47,15 @@ class GeneralizedAlpha:
         for it in range(1, max_iter + 1):
             q_new, qd_new, a_new = predict(qdd_new)
             R = residual(q_new, qd_new, qdd_new)
-            J = np.zeros(q.shape + (n,))
-            for j in range(n):
-                e = np.zeros(n, dtype=complex)
-                e[j] = 1j * CSTEP
-                Rc = residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e)
-                J[..., :, j] = np.imag(Rc) / CSTEP
+            if it == 1:
+                # Newton matrix once per step (modified Newton): within one step it changes
+                # little, and the converged answer does not depend on it
+                J = np.zeros(q.shape + (n,))
+                for j in range(n):
+                    e = np.zeros(n, dtype=complex)
+                    e[j] = 1j * CSTEP
+                    Rc = residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e)
+                    J[..., :, j] = np.imag(Rc) / CSTEP
             dx = -np.linalg.solve(J, R[..., None])[..., 0]
             qdd_new = qdd_new + dx
             scale = 1.0 + np.max(np.abs(qdd_new))

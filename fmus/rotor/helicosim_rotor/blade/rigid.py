@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..aero.quasi_steady import section_loads
+from ..kinematics import cross
 from .base import BladeEnvironment, BladeLoads
 
 
@@ -94,15 +95,15 @@ class RigidBlade:
         f = env.frame
         w = f.omega[..., None, :]
         wa = f.alpha[..., None, :]
-        return (f.a_hub[..., None, :] + np.cross(wa, r) + np.cross(w, np.cross(w, r))
-                + 2.0 * np.cross(w, rd) + rdd)
+        return (f.a_hub[..., None, :] + cross(wa, r) + cross(w, cross(w, r))
+                + 2.0 * cross(w, rd) + rdd)
 
     def _aero(self, beta, bd, bdd, env: BladeEnvironment):
         """Section loads at the aerodynamic Gauss points: (r, t, F_y, F_z, M_x, y_B, x_B)."""
         rotor = env.rotor
         r, rd, _, t = self._points(beta, bd, bdd, self.s_a)
         f = env.frame
-        w_frame = f.v_hub[..., None, :] + np.cross(f.omega[..., None, :], r)
+        w_frame = f.v_hub[..., None, :] + cross(f.omega[..., None, :], r)
         lam = rotor.inflow.local(env.lambda0, r[..., 0] / rotor.radius, env.psi[..., None])
         induced = np.zeros(np.broadcast_shapes(r.shape), dtype=np.result_type(r, lam))
         induced[..., 2] = -rotor.tip_speed * lam
@@ -116,7 +117,7 @@ class RigidBlade:
         theta = c.root_pitch(env.psi)[..., None] + c.twist * station
         theta_dot = c.root_pitch_rate(env.psi, rotor.omega)[..., None] + 0.0 * station
         F_y, F_z, M_x = section_loads(U_T, U_P, theta, theta_dot, self.chord, rotor.density, rotor.airfoil)
-        xB = np.cross(yB, t)
+        xB = cross(yB, t)
         return r, t, F_y, F_z, M_x, yB, xB
 
     # -- BladeModel interface -----------------------------------------------------------
@@ -144,8 +145,8 @@ class RigidBlade:
         wa = self.w_a[:, None]
         wm = (self.w_m * self.m)[:, None]
         force = np.sum(wa * f_a, -2) - np.sum(wm * acc, -2)
-        moment = (np.sum(wa * (np.cross(r_a, f_a) + M_x[..., None] * xB), -2)
-                  - np.sum(wm * np.cross(r, acc), -2))
+        moment = (np.sum(wa * (cross(r_a, f_a) + M_x[..., None] * xB), -2)
+                  - np.sum(wm * cross(r, acc), -2))
         return BladeLoads(force=np.real(force), moment=np.real(moment))
 
     def observables(self, q, qd, qdd, env: BladeEnvironment) -> dict:
