@@ -172,3 +172,20 @@ def test_bad_parameters_name_the_parameter(key, value):
     with pytest.raises(ParameterError) as exc:
         RotorModel(params({key: value}))
     assert key in str(exc.value)
+
+
+def test_krylov_and_dense_linear_solves_agree(monkeypatch):
+    # The matrix-free GMRES path (used for finite-element blades) must give the same
+    # Newton iterates as the dense LU path: same correction history to the Newton
+    # tolerance, same converged response to round-off.
+    import helicosim_rotor.rotor as rotor_module
+    from helicosim_rotor import periodic
+    out = {}
+    for method in ("dense", "gmres"):
+        monkeypatch.setattr(rotor_module, "solve_periodic",
+                            lambda *a, _m=method, **k: periodic.solve_periodic(*a, linear_solver=_m, **k))
+        out[method] = RotorModel(params(FORWARD)).solve_periodic()
+    d, g = out["dense"], out["gmres"]
+    assert d.nit == g.nit
+    assert np.allclose(d.step_history[:-1], g.step_history[:-1], rtol=1e-6)
+    assert np.max(np.abs(d.hub_samples - g.hub_samples)) < 1e-9 * d.thrust

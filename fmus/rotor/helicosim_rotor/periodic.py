@@ -17,6 +17,13 @@ iterated with the thrust (the blades couple only through lambda_0). The
 linearization blocks dR/dq, dR/dq', dR/dq'' at each instant come from
 complex-step differentiation of the blade model's residual: exact to round-off,
 which is what makes the convergence quadratic.
+
+Linear solves: small systems (n_t * ndof <= DENSE_LIMIT, e.g. rigid blades) are
+factorized densely. Large ones (finite-element blades) use GMRES on the collocation
+operator, preconditioned by the same operator with azimuth-averaged blocks, which
+the Fourier transform block-diagonalizes: one ndof x ndof solve per harmonic. The
+Krylov tolerance is far below the Newton tolerance, so the convergence stays
+quadratic.
 """
 from __future__ import annotations
 
@@ -29,6 +36,7 @@ import scipy.linalg
 from .harmonics import differentiation_matrix
 
 CSTEP = 1e-30
+DENSE_LIMIT = 1500
 
 
 @dataclass
@@ -112,6 +120,51 @@ class PeriodicProblem:
              + np.einsum("tij,tu->tiuj", C, self.D2))
         return J.reshape(nt * n, nt * n)
 
+    def blade_operator(self, A, B, C):
+        """Matrix-free J v for one blade and its averaged-coefficient preconditioner."""
+        nt, n = self.nt, self.ndof
+        D1, D2 = self.D1, self.D2
+
+        def matvec(v):
+            v = np.asarray(v).reshape(nt, n)
+            out = (np.einsum("tij,tj->ti", A, v) + np.einsum("tij,tj->ti", B, D1 @ v)
+                   + np.einsum("tij,tj->ti", C, D2 @ v))
+            return out.reshape(-1)
+
+        k = np.fft.fftfreq(nt, d=1.0 / nt)
+        if nt % 2 == 0:
+            k[nt // 2] = 0.0                 # as in differentiation_matrix
+        s = 1j * self.omega * k
+        P = A.mean(0)[None] + s[:, None, None] * B.mean(0)[None] + (s ** 2)[:, None, None] * C.mean(0)[None]
+        Pinv = np.linalg.inv(P)
+
+        def precondition(r):
+            R = np.fft.fft(np.asarray(r).reshape(nt, n), axis=0)
+            return np.real(np.fft.ifft(np.einsum("kij,kj->ki", Pinv, R), axis=0)).reshape(-1)
+
+        return matvec, precondition
+
+    def blade_solver(self, A, B, C, method: str = "auto"):
+        """A function rhs -> J^{-1} rhs for one blade (dense LU or preconditioned GMRES)."""
+        size = self.nt * self.ndof
+        if method == "dense" or (method == "auto" and size <= DENSE_LIMIT):
+            lu = scipy.linalg.lu_factor(self.blade_jacobian(A, B, C), check_finite=False)
+            return lambda rhs: scipy.linalg.lu_solve(lu, rhs)
+        import scipy.sparse.linalg as spla
+        matvec, precondition = self.blade_operator(A, B, C)
+        J = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
+        M = spla.LinearOperator((size, size), matvec=precondition, dtype=float)
+
+        def solve(rhs):
+            if not np.any(rhs):
+                return np.zeros_like(rhs)
+            x, info = spla.gmres(J, rhs, M=M, rtol=1e-12, atol=0.0, restart=80, maxiter=20)
+            if info != 0:
+                raise RuntimeError(f"GMRES did not converge on the linearized periodic system (info={info})")
+            return x
+
+        return solve
+
     def thrust_row(self, a, b, c):
         """d(sum_t thrust_t)/dq for one blade, ordered (instant, dof)."""
         row = a + np.einsum("ti,tu->ui", b, self.D1) + np.einsum("ti,tu->ui", c, self.D2)
@@ -119,7 +172,8 @@ class PeriodicProblem:
 
 
 def solve_periodic(problem: PeriodicProblem, q0: np.ndarray, lambda0: float, *,
-                   tol: float = 1e-10, max_iter: int = 25) -> PeriodicResult:
+                   tol: float = 1e-10, max_iter: int = 25, linear_solver: str = "auto") -> PeriodicResult:
+    """Quasi-linearization of the periodic problem; linear_solver: auto, dense or gmres."""
     nb, nt, n = problem.nb, problem.nt, problem.ndof
     iterate_lambda = problem.momentum is not None
     q = np.array(q0, dtype=float).reshape(nb, nt, n)
@@ -142,10 +196,9 @@ def solve_periodic(problem: PeriodicProblem, q0: np.ndarray, lambda0: float, *,
             if n == 0:
                 xs.append(np.zeros(0)); ys.append(np.zeros(0))
                 continue
-            J = problem.blade_jacobian(A[k], B[k], C[k])
-            lu = scipy.linalg.lu_factor(J, check_finite=False)
-            xs.append(scipy.linalg.lu_solve(lu, -R[k].reshape(-1)))
-            ys.append(scipy.linalg.lu_solve(lu, dR_dlam[k].reshape(-1)) if iterate_lambda else None)
+            solve = problem.blade_solver(A[k], B[k], C[k], linear_solver)
+            xs.append(solve(-R[k].reshape(-1)))
+            ys.append(solve(dR_dlam[k].reshape(-1)) if iterate_lambda else None)
         if iterate_lambda:
             # bordered system: the momentum row couples the blades through lambda_0
             dg_dlam_direct = np.imag(problem.momentum(lam + 1j * CSTEP, 0.0)) / CSTEP

@@ -1,0 +1,103 @@
+"""End to end: `cosim run` couples the rotor and fuselage FMUs (the product path).
+
+These run the real FMUs through the real master in a subprocess, as a user would.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "scenarios"
+
+STIFF_HEAVY = """
+# a rigid, immovable airframe: 1e7 kg on 1e14 N/m springs (junction motion ~1e-10 m)
+[airframe]
+name = "stiff-heavy"
+junction = "hub"
+[nodes]
+hub = [0.0, 0.0, 0.0]
+[[masses]]
+node = "hub"
+m = 1.0e7
+inertia = [1.0e7, 1.0e7, 1.0e7]
+[[springs]]
+nodes = ["hub", "ground"]
+k = [1.0e14, 1.0e14, 1.0e14, 1.0e14, 1.0e14, 1.0e14]
+"""
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    """One working folder for the module, so the FMUs are built once and reused."""
+    return tmp_path_factory.mktemp("e2e")
+
+
+def cosim(workdir, *args, timeout=600):
+    cmd = [sys.executable, "-m", "helicosim.cli", *map(str, args)]
+    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    return proc
+
+
+def harmonics(summary, name):
+    h = summary["hub_loads"][name]
+    return np.r_[h["mean"], h["cos"], h["sin"]]
+
+
+def test_readme_main_command_runs(workdir):
+    # README: `cosim run scenarios/hover.toml` (here from a scratch folder)
+    proc = cosim(workdir, "run", SCENARIOS / "hover.toml", "--summary", "hover.json")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    s = json.loads((workdir / "hover.json").read_text())
+    assert s["converged"] is True and s["configuration"] == "coupled"
+    assert s["thrust"] > 1.5e4            # an AS350-class rotor at theta_.75 = 0.15 rad
+    assert (workdir / "results" / "hover.mcap").is_file()
+
+
+@pytest.mark.parametrize("scenario", ["hover", "forward"])
+def test_stiff_heavy_airframe_reproduces_rigid_hub(workdir, scenario):
+    # A very stiff, very heavy airframe barely moves, so the coupled hub loads must equal the
+    # rigid-hub ones; 1e-6 of the thrust is far above the ~1e-8 the residual motion causes
+    # and far below any physical coupling effect (the shaft-only airframe changes the
+    # N_b/rev loads by per cent).
+    (workdir / "stiff.toml").write_text(STIFF_HEAVY)
+    text = (SCENARIOS / f"{scenario}.toml").read_text()
+    text = text.replace('airframe = "../fmus/fuselage/airframes/shaft-only.toml"', 'airframe = "stiff.toml"')
+    assert 'airframe = "stiff.toml"' in text
+    (workdir / f"{scenario}-stiff.toml").write_text(text)
+    a = cosim(workdir, "run", f"{scenario}-stiff.toml", "--summary", "coupled.json")
+    assert a.returncode == 0, a.stdout + a.stderr
+    b = cosim(workdir, "run", f"{scenario}-stiff.toml", "--set", "configuration=rigid-hub",
+              "--summary", "rigid.json")
+    assert b.returncode == 0, b.stdout + b.stderr
+    sa = json.loads((workdir / "coupled.json").read_text())
+    sb = json.loads((workdir / "rigid.json").read_text())
+    T = sb["thrust"]
+    for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"):
+        assert np.max(np.abs(harmonics(sa, name) - harmonics(sb, name))) < 1e-6 * T, name
+
+
+@pytest.mark.parametrize("blades", [3, 4])
+def test_coupled_hub_loads_filter_to_blade_passage_harmonics(workdir, blades):
+    # Identical blades: the hub loads on the airframe contain only multiples of N_b per rev,
+    # also when the airframe moves; every other harmonic below 1e-8 of the thrust.
+    N = 2 * blades + 1
+    proc = cosim(workdir, "run", SCENARIOS / "hover.toml", "--set", f"rotor.blades={blades}",
+                 "--set", f"solver.harmonics={N}", "--summary", f"filter{blades}.json")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    s = json.loads((workdir / f"filter{blades}.json").read_text())
+    T = s["thrust"]
+    for name, h in s["hub_loads"].items():
+        for n in range(1, N + 1):
+            if n % blades:
+                assert abs(h["cos"][n - 1]) < 1e-8 * T and abs(h["sin"][n - 1]) < 1e-8 * T, (name, n)
+    # the junction really moves at N_b/rev (so the check is not trivial)
+    x = s["junction"]["x"]
+    assert np.hypot(x["cos"][blades - 1], x["sin"][blades - 1]) > 1e-9
