@@ -88,9 +88,15 @@ def test_stiff_heavy_airframe_reproduces_rigid_hub(workdir, scenario):
 def test_coupled_hub_loads_filter_to_blade_passage_harmonics(workdir, blades):
     # Identical blades: the hub loads on the airframe contain only multiples of N_b per rev,
     # also when the airframe moves; every other harmonic below 1e-8 of the thrust.
+    # Run WITHOUT the master's blade-passage projection (coupling.filter = "none"), so this
+    # checks the physics, not the filter. The coupled map amplifies round-off in the
+    # non-N_b harmonics, so the coupling tolerance is tightened to 1e-8 (at the default
+    # 1e-6 they reach ~2e-8 of the thrust after 20 iterations).
     N = 2 * blades + 1
     proc = cosim(workdir, "run", SCENARIOS / "hover.toml", "--set", f"rotor.blades={blades}",
-                 "--set", f"solver.harmonics={N}", "--summary", f"filter{blades}.json")
+                 "--set", f"solver.harmonics={N}", "--set", "coupling.filter=none",
+                 "--set", "coupling.tolerance=1e-8", "--set", "coupling.max_iterations=80",
+                 "--summary", f"filter{blades}.json")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     s = json.loads((workdir / f"filter{blades}.json").read_text())
     T = s["thrust"]
@@ -101,3 +107,20 @@ def test_coupled_hub_loads_filter_to_blade_passage_harmonics(workdir, blades):
     # the junction really moves at N_b/rev (so the check is not trivial)
     x = s["junction"]["x"]
     assert np.hypot(x["cos"][blades - 1], x["sin"][blades - 1]) > 1e-9
+
+
+def test_blade_passage_filter_does_not_change_the_answer(workdir):
+    # The projection only removes round-off: the converged blade-passage hub loads with and
+    # without it agree to the coupling tolerance (1e-8 here) times the load scale.
+    runs = {}
+    for flt in ("blade-passage", "none"):
+        proc = cosim(workdir, "run", SCENARIOS / "hover.toml", "--set", f"coupling.filter={flt}",
+                     "--set", "coupling.tolerance=1e-8", "--set", "coupling.max_iterations=80",
+                     "--summary", f"flt-{flt}.json")
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        runs[flt] = json.loads((workdir / f"flt-{flt}.json").read_text())
+    T = runs["none"]["thrust"]
+    for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"):
+        a, b = harmonics(runs["blade-passage"], name), harmonics(runs["none"], name)
+        assert np.max(np.abs(a - b)) < 1e-6 * T, name
+    assert runs["blade-passage"]["iterations"] < runs["none"]["iterations"]

@@ -1,0 +1,447 @@
+"""The `cosim` command: run, build, modes, check.
+
+Exit codes (contract): 0 converged / ok, 1 internal failure (the FMU's own message is
+shown), 2 bad input (one line "FILE: KEY: problem", no traceback), 3 not converged,
+130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import platform
+import signal
+import sys
+import time
+import traceback
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+
+import numpy as np
+
+from . import display
+from .errors import FmuError, InputError
+
+EXIT_OK, EXIT_FAILURE, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+DEFAULT_FMU_DIR = Path("build") / "fmus"
+
+
+class MissingModule(Exception):
+    """An optional helicosim module (build, contract, model CLIs) is not installed."""
+
+
+def _import_optional(name: str, purpose: str):
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        if exc.name and (name == exc.name or name.startswith(exc.name + ".")):
+            raise MissingModule(f"{purpose} needs the module {name}, which is not available "
+                                f"({exc})") from None
+        raise
+
+
+def _contract_module():
+    """helicosim.contract if present (written by the fuselage developer), else None."""
+    try:
+        return _import_optional("helicosim.contract", "the junction contract check")
+    except MissingModule:
+        return None
+
+
+def _repo_root() -> Path:
+    return Path(__file__).resolve().parents[2]
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for dist in ("helicosim", "fmpy", "pythonfmu", "mcap", "numpy", "scipy", "rich"):
+        try:
+            out[dist] = importlib_metadata.version(dist)
+        except importlib_metadata.PackageNotFoundError:
+            if dist == "helicosim":
+                from . import __version__
+                out[dist] = __version__ + " (not installed)"
+    return out
+
+
+class _Interrupt:
+    """SIGINT handler: the first Ctrl-C asks the iteration to stop at the next FMU call
+    boundary (an exception raised inside a pythonfmu slave would only come back as an
+    FMU failure); a second Ctrl-C raises KeyboardInterrupt at once."""
+
+    def __init__(self):
+        self.requested = False
+        self._old = None
+
+    def __call__(self, signum, frame):
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self):
+        try:
+            self._old = signal.signal(signal.SIGINT, self)
+        except ValueError:  # not the main thread
+            self._old = None
+        return self
+
+    def __exit__(self, *exc):
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
+# --------------------------------------------------------------------------- run
+
+def _obtain_fmus(scenario, args):
+    """Paths of the rotor FMU and (coupled) the fuselage FMU: given, or built/reused."""
+    outdir = Path(args.fmu_dir)
+    builder = None
+    if args.rotor_fmu:
+        rotor = Path(args.rotor_fmu).resolve()
+        if not rotor.is_file():
+            raise InputError("--rotor-fmu", None, f"file not found: {rotor}")
+    else:
+        builder = _import_optional("helicosim.build", "building the FMUs")
+        rotor = Path(builder.build_rotor(outdir))
+    fuselage = None
+    if scenario.configuration == "coupled":
+        if scenario["fuselage.fmu"] is not None:
+            fuselage = Path(scenario["fuselage.fmu"])
+        else:
+            builder = builder or _import_optional("helicosim.build", "building the FMUs")
+            fuselage = Path(builder.build_fuselage(Path(scenario["fuselage.airframe"]), outdir))
+    return rotor, fuselage
+
+
+def cmd_run(args) -> int:
+    from .acceleration import make_acceleration
+    from .convergence import RelativeChange
+    from .coupling import PartitionIteration, blade_passage_mask
+    from .fmu import Fmu, sha256_file
+    from .interface import FuselagePeriodic, RotorPeriodic
+    from .mcap_log import RunLog
+    from .scenario import load_scenario, rotor_parameters
+    from .summary import write_summary
+
+    scenario = load_scenario(args.scenario, args.set or [], purpose="run")
+    mcap_path = Path(args.mcap).resolve() if args.mcap else Path(scenario["output.mcap"])
+    summary_path = (Path(args.summary).resolve() if args.summary
+                    else scenario["output.summary"])
+    omega = scenario["rotor.omega"]
+    period = 2.0 * np.pi / omega
+    n = scenario["solver.harmonics"]
+    blades = scenario["rotor.blades"]
+    tol = scenario["coupling.tolerance"]
+
+    t_start = time.perf_counter()
+    t_build = 0.0
+    try:
+        log = RunLog(mcap_path)
+    except OSError as exc:
+        src = "--mcap" if args.mcap else str(scenario.path)
+        raise InputError(src, "output.mcap", f"cannot write {mcap_path}: {exc.strerror or exc}") \
+            from None
+    fmus = []
+    code = EXIT_FAILURE
+    with _Interrupt() as interrupt:
+        try:
+            log.status("running", f"cosim run {scenario.path}", t=0.0)
+            t0 = time.perf_counter()
+            rotor_path, fuselage_path = _obtain_fmus(scenario, args)
+            t_build = time.perf_counter() - t0
+            if fuselage_path is not None:
+                contract = _contract_module()
+                if contract is not None:
+                    problems = list(contract.check_fuselage_fmu(fuselage_path))
+                    if problems:
+                        raise InputError(fuselage_path, None,
+                                         "does not meet the fuselage junction contract: "
+                                         + "; ".join(problems))
+            meta = {"scenario_path": str(scenario.path.resolve()), "scenario_text": scenario.text,
+                    "overrides": json.dumps(scenario.overrides),
+                    "values": json.dumps({k: (str(v) if isinstance(v, Path) else v)
+                                          for k, v in scenario.values.items()}),
+                    "versions": json.dumps(_versions()), "command": json.dumps(sys.argv),
+                    "fmu.rotor.path": str(rotor_path), "fmu.rotor.sha256": sha256_file(rotor_path)}
+            if fuselage_path is not None:
+                meta["fmu.fuselage.path"] = str(fuselage_path)
+                meta["fmu.fuselage.sha256"] = sha256_file(fuselage_path)
+
+            log.metadata("helicosim", meta)
+
+            rotor_fmu = Fmu(rotor_path, role="rotor")
+            fmus.append(rotor_fmu)
+            params = {"mode": "periodic", **rotor_parameters(scenario)}
+            used = rotor_fmu.set_parameters(params)
+            log.metadata("helicosim.rotor_parameters", {
+                "set": json.dumps(sorted(used)),
+                "not_in_fmu": json.dumps(sorted(set(params) - set(used)))})
+            rotor_fmu.initialize(0.0)
+            rotor = RotorPeriodic(rotor_fmu, n, blades, omega)
+            fuselage = None
+            if fuselage_path is not None:
+                fus_fmu = Fmu(fuselage_path, role="fuselage")
+                fmus.append(fus_fmu)
+                fus_fmu.set_parameters({"mode": "periodic", "omega": omega, "harmonics": n})
+                fus_fmu.initialize(0.0)
+                fuselage = FuselagePeriodic(fus_fmu, n, omega)
+
+            def on_iteration(k, residual, relaxation, newton):
+                if residual is None:
+                    display.console.print("  rotor periodic solution (rigid hub)")
+                    return
+                display.progress_line(k, residual, relaxation, tol)
+                log.iteration(k, residual, relaxation, (k - 1) * period, newton)
+
+            display.console.print(f"partition iteration: {scenario.configuration}, "
+                                  f"{scenario['coupling.acceleration']} acceleration, "
+                                  f"tolerance {tol:g}, N = {n} harmonics")
+            scheme = PartitionIteration(
+                rotor, fuselage,
+                make_acceleration(scenario["coupling.acceleration"],
+                                  scenario["coupling.relaxation"]),
+                RelativeChange(tol), scenario["coupling.max_iterations"],
+                callback=on_iteration, should_stop=lambda: interrupt.requested,
+                harmonic_mask=(blade_passage_mask(scenario["solver.harmonics"], scenario["rotor.blades"])
+                               if scenario["coupling.filter"] == "blade-passage" else None))
+            result = scheme.run()
+
+            if result.status == "interrupted":
+                raise KeyboardInterrupt
+            log.periodic(result, scenario["solver.steps_per_rev"], blades)
+            if summary_path is not None:
+                try:
+                    write_summary(result, summary_path)
+                except OSError as exc:
+                    raise InputError("--summary" if args.summary else str(scenario.path),
+                                     "output.summary", f"cannot write {summary_path}: "
+                                     f"{exc.strerror or exc}") from None
+            display.final_table(result, blades)
+            if result.success:
+                log.status("converged", result.message)
+                display.console.print(result.message)
+                code = EXIT_OK
+            else:
+                log.status("not-converged", result.message + "; residual history: "
+                           + ", ".join(f"{r:.3e}" for r in result.residual_history))
+                display.residual_history(result.residual_history)
+                display.error(result.message)
+                code = EXIT_NOT_CONVERGED
+            if summary_path is not None:
+                display.console.print(f"summary: {summary_path}")
+            display.console.print(f"log: {mcap_path}")
+            t_rotor = fmus[0].fmi_time
+            t_fus = fmus[1].fmi_time if len(fmus) > 1 else 0.0
+            t_all = time.perf_counter() - t_start
+            display.console.print(
+                f"timing: build {t_build:.3f} s, rotor FMU {t_rotor:.3f} s, fuselage FMU "
+                f"{t_fus:.3f} s, master {t_all - t_build - t_rotor - t_fus:.3f} s "
+                f"(FMI calls: rotor {fmus[0].fmi_calls}, fuselage "
+                f"{fmus[1].fmi_calls if len(fmus) > 1 else 0})")
+        except KeyboardInterrupt:
+            log.status("interrupted", "interrupted by the user (SIGINT)")
+            display.error("interrupted")
+            code = EXIT_INTERRUPTED
+        except InputError as exc:
+            if interrupt.requested:
+                log.status("interrupted", "interrupted by the user (SIGINT)")
+                code = EXIT_INTERRUPTED
+            else:
+                log.status("failed", str(exc))
+                display.error(str(exc))
+                code = EXIT_INPUT
+        except (FmuError, MissingModule) as exc:
+            if interrupt.requested:
+                log.status("interrupted", f"interrupted by the user (SIGINT); {exc}")
+                display.error("interrupted")
+                code = EXIT_INTERRUPTED
+            else:
+                log.status("failed", str(exc))
+                display.error(str(exc))
+                code = EXIT_FAILURE
+        except Exception as exc:  # an internal bug: say so, keep the traceback for the report
+            msg = f"internal error: {exc.__class__.__name__}: {exc}"
+            if interrupt.requested:
+                log.status("interrupted", f"interrupted by the user (SIGINT); {msg}")
+                code = EXIT_INTERRUPTED
+            else:
+                log.status("failed", msg)
+                display.error(msg)
+                traceback.print_exc(file=sys.stderr)
+                code = EXIT_FAILURE
+        finally:
+            for f in fmus:
+                try:
+                    f.close()
+                except Exception:
+                    pass
+            log.close()
+    return code
+
+
+# --------------------------------------------------------------------------- build
+
+def cmd_build(args) -> int:
+    builder = _import_optional("helicosim.build", "cosim build")
+    outdir = Path(args.output)
+    airframes = [Path(a) for a in args.airframes]
+    if not airframes:
+        folder = _repo_root() / "fmus" / "fuselage" / "airframes"
+        if not folder.is_dir():
+            folder = Path("fmus") / "fuselage" / "airframes"
+        airframes = sorted(folder.glob("*.toml"))
+    for a in airframes:
+        if not a.is_file():
+            raise InputError(a, None, "file not found")
+    print(Path(builder.build_rotor(outdir)))
+    for a in airframes:
+        print(Path(builder.build_fuselage(a, outdir)))
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- modes
+
+def is_airframe_file(tree: dict) -> bool:
+    """A TOML file is a scenario if it has any scenario top-level key (configuration,
+    [rotor], [flight], [fuselage], [coupling], [output], [solver]) or is empty;
+    otherwise (only other tables, e.g. nodes/masses/springs/junction) an airframe file."""
+    from .scenario import SCENARIO_TOP_LEVEL
+    if not tree or any(k in tree for k in SCENARIO_TOP_LEVEL):
+        return False
+    return True
+
+
+def _omegas(args, scenario) -> list[float]:
+    out: list[float] = []
+    for group in args.omega or []:
+        out.extend(group)
+    if args.omega_range:
+        a, b, n = args.omega_range
+        try:
+            count = int(n)
+        except ValueError:
+            count = -1
+        if count < 1 or float(n) != count:
+            raise InputError("--omega-range", None, f"N must be a positive integer, got {n}")
+        out.extend(float(w) for w in np.linspace(float(a), float(b), count))
+    if not out:
+        out = [scenario["rotor.omega"]]
+    bad = [w for w in out if not np.isfinite(w) or w < 0]
+    if bad:
+        raise InputError("--omega", None, f"rotor speeds must be finite and >= 0, got {bad}")
+    return out
+
+
+def _exit_of(ret) -> int:
+    return EXIT_OK if ret is None else int(ret)
+
+
+def cmd_modes(args) -> int:
+    from .scenario import load_scenario, read_toml, rotor_parameters
+    path = Path(args.path)
+    _, tree = read_toml(path)
+    if is_airframe_file(tree):
+        if args.omega or args.omega_range or args.campbell or args.set:
+            raise InputError(path, None, "is an airframe file: --omega, --omega-range, --campbell "
+                             "and --set apply to scenarios only")
+        mod = _import_optional("helicosim_fuselage.cli_modes", "cosim modes AIRFRAME.toml")
+        return _exit_of(mod.main(path, args.summary, args.png))
+    if args.png:
+        raise InputError(path, None, "is a scenario file: --png applies to airframe files "
+                         "(use --campbell)")
+    scenario = load_scenario(path, args.set or [], purpose="modes")
+    omegas = _omegas(args, scenario)
+    mod = _import_optional("helicosim_rotor.cli_modes", "cosim modes SCENARIO.toml")
+    return _exit_of(mod.main(rotor_parameters(scenario), omegas, args.summary, args.campbell))
+
+
+# --------------------------------------------------------------------------- check
+
+def cmd_check(args) -> int:
+    path = Path(args.fmu)
+    if not path.is_file():
+        raise InputError(path, None, "file not found")
+    contract = _import_optional("helicosim.contract", "cosim check")
+    problems = list(contract.check_fuselage_fmu(path))
+    if problems:
+        print(f"{path}: does not meet the fuselage junction contract "
+              f"({len(problems)} problem{'s' if len(problems) != 1 else ''}):")
+        for p in problems:
+            print(f"  - {p}")
+        return EXIT_INPUT
+    from fmpy import read_model_description
+    md = read_model_description(str(path))
+    names = [v.name for v in md.modelVariables]
+    stations = sorted({nm.split(".")[1] for nm in names if nm.startswith("station.")})
+    print(f"{path}: meets the fuselage junction contract")
+    print(f"  model {md.modelName!r}, FMI {md.fmiVersion}, {len(names)} variables, "
+          f"stations: {', '.join(stations) if stations else 'none'}")
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- main
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="cosim", description="Coupled helicopter rotor-fuselage "
+                                "aeroelastic analysis by partition iteration of FMUs.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a scenario (partition iteration of rotor and fuselage FMUs)")
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario key by dotted path (repeatable); VALUE is a TOML value")
+    r.add_argument("--summary", metavar="PATH", help="write the summary JSON here")
+    r.add_argument("--mcap", metavar="PATH", help="write the MCAP log here (default output.mcap)")
+    r.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
+                   help="where FMUs are built or reused (default build/fmus)")
+    r.add_argument("--rotor-fmu", metavar="PATH", help="use this rotor FMU instead of building one")
+    r.set_defaults(func=cmd_run)
+
+    b = sub.add_parser("build", help="build the rotor FMU and one fuselage FMU per airframe")
+    b.add_argument("airframes", nargs="*", metavar="AIRFRAME.toml",
+                   help="airframe files (default: all of fmus/fuselage/airframes/)")
+    b.add_argument("-o", "--output", default=str(DEFAULT_FMU_DIR), metavar="DIR",
+                   help="output folder (default build/fmus)")
+    b.set_defaults(func=cmd_build)
+
+    m = sub.add_parser("modes", help="blade modes of a scenario, or airframe modes of an airframe file")
+    m.add_argument("path", help="scenario TOML or airframe TOML")
+    m.add_argument("--omega", action="append", nargs="+", type=float, metavar="W",
+                   help="rotor speed(s) in rad/s (repeatable; default the scenario's)")
+    m.add_argument("--omega-range", nargs=3, metavar=("A", "B", "N"),
+                   help="N rotor speeds from A to B rad/s")
+    m.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    m.add_argument("--summary", metavar="PATH", help="write the modes JSON here")
+    m.add_argument("--campbell", metavar="PNG", help="draw the Campbell (fan) diagram")
+    m.add_argument("--png", metavar="PNG", help="airframe: draw the lowest elastic mode shapes")
+    m.set_defaults(func=cmd_modes)
+
+    c = sub.add_parser("check", help="check a fuselage FMU against the junction contract")
+    c.add_argument("fmu", metavar="FUSELAGE.fmu")
+    c.set_defaults(func=cmd_check)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: usage errors are bad input
+        return EXIT_INPUT if exc.code not in (0, None) else EXIT_OK
+    try:
+        return args.func(args)
+    except InputError as exc:
+        display.error(str(exc))
+        return EXIT_INPUT
+    except (MissingModule, FmuError) as exc:
+        display.error(str(exc))
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        display.error("interrupted")
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())
