@@ -1,0 +1,53 @@
+"""FMU builder: content-hashed module names, reuse, rebuild on change, no stale code."""
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fmu_util import Instance  # noqa: E402
+
+from helicosim.build import build_fuselage, build_rotor, model_identifier
+
+REPO = Path(__file__).resolve().parents[1]
+SHAFT_ONLY = REPO / "fmus" / "fuselage" / "airframes" / "shaft-only.toml"
+
+
+def test_rotor_fmu_is_reused_until_its_sources_change(tmp_path):
+    a = build_rotor(tmp_path)
+    stamp = a.stat().st_mtime_ns
+    b = build_rotor(tmp_path)
+    assert a == b and b.stat().st_mtime_ns == stamp            # reused, not rebuilt
+    assert model_identifier(a).startswith("HelicosimRotor_")
+
+
+def test_changed_airframe_rebuilds_and_stale_code_never_runs(tmp_path):
+    # Two versions of one airframe file give two FMUs with different module names; both can
+    # be loaded in ONE process and each answers with its own airframe (pythonfmu would
+    # silently run the first one's code if the names collided).
+    frame = tmp_path / "frame.toml"
+    shutil.copy(SHAFT_ONLY, frame)
+    first = build_fuselage(frame, tmp_path / "v1")
+    first_id = model_identifier(first)
+    text = frame.read_text()
+    stiffer = text.replace("k = [2.0e7, 2.0e7, 5.0e7,", "k = [4.0e7, 4.0e7, 1.0e8,")
+    assert stiffer != text, "the test edits the MGB mount stiffness line of shaft-only.toml"
+    frame.write_text(stiffer)
+    second = build_fuselage(frame, tmp_path / "v1")      # same output path: must rebuild
+    assert second == first and model_identifier(second) != first_id
+    ids = set()
+    responses = []
+    for path in (build_fuselage(SHAFT_ONLY, tmp_path / "orig"), second):
+        ids.add(model_identifier(path))
+        inst = Instance(path, f"f{len(ids)}", {"mode": "periodic", "omega": 40.42, "harmonics": 7})
+        try:
+            inst.set({"hub.periodic.Fx.cos_3": 1000.0})
+            inst.fmu.doStep(0.0, 2 * np.pi / 40.42)
+            responses.append(inst.get1("junction.periodic.x.cos_3"))
+        finally:
+            inst.close()
+    assert len(ids) == 2
+    assert responses[0] != responses[1]
