@@ -5,7 +5,21 @@ import shutil
 import tempfile
 
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+
+
+def _print_log(component, instance, status, category, message):
+    text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+    print(f"[FMU log, status {status}] {text}", flush=True)
+
+
+# Module-level callbacks (alive for the whole process) WITHOUT fmpy's logger proxy, whose
+# single C-global logger dangles when whoever registered it last is collected.
+CALLBACKS = fmi2CallbackFunctions()
+CALLBACKS.logger = fmi2CallbackLoggerTYPE(_print_log)
+CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
 
 
 class Instance:
@@ -15,7 +29,7 @@ class Instance:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate(loggingOn=True)  # fmpy's default logger prints the FMU log
+        self.fmu.instantiate(loggingOn=True, callbacks=CALLBACKS)  # prints the FMU log
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         if params:

@@ -139,10 +139,15 @@ def test_two_rotor_instances_in_one_process(rotor_fmu):
 
 
 def test_bad_parameter_is_logged_with_its_name(rotor_fmu, capfd):
-    # fmpy only sees a status code; the FMU's own message must be in its log, which
-    # fmpy's default logger prints
-    with pytest.raises(Exception):
-        Instance(rotor_fmu, "bad", {"rotor.radius": -1.0})
+    # fmpy only sees a status code; the FMU's own message must be in its log (which fmpy's
+    # default logger prints). The slave never raises through pythonfmu (that corrupts the
+    # host's heap); the failure surfaces at the first doStep.
+    inst = Instance(rotor_fmu, "bad", {"rotor.radius": -1.0})
+    try:
+        with pytest.raises(Exception):
+            inst.fmu.doStep(0.0, 0.1)
+    finally:
+        inst.fmu.freeInstance()
     out = capfd.readouterr().out
     assert "rotor.radius: must be > 0" in out, out
 

@@ -119,33 +119,49 @@ class RotorSlave(Fmi2Slave):
                                        start=False, getter=lambda: bool(s["converged"])))
 
     # -- FMI calls --------------------------------------------------------------------
+    # No exception may leave a slave method: pythonfmu 0.7's exception handler releases
+    # the slave class and instance once more than it should, and the host process later
+    # crashes in the garbage collector (measured). Errors are logged (the host sees the
+    # message through its logger) and doStep returns False (fmi2Discard/fmi2Error); a
+    # model that failed to build makes every doStep fail with its message.
+    class _Failure(Exception):
+        pass
+
     def _fail(self, message: str):
         self.log(message, status=Fmi2Status.error)
-        raise RuntimeError(message)
+        raise RotorSlave._Failure(message)
 
     def exit_initialization_mode(self):
         s = self._s
-        if s["mode"] not in ("periodic", "transient"):
-            self._fail(f"mode: must be 'periodic' or 'transient', got {s['mode']!r}")
+        self._init_error = None
         try:
+            if s["mode"] not in ("periodic", "transient"):
+                raise ParameterError("mode", f"must be 'periodic' or 'transient', got {s['mode']!r}")
             self._model = RotorModel(s["params"])
+            if s["model_state"] is not None:
+                self._model.set_state(s["model_state"])
         except ParameterError as exc:
-            self._fail(f"bad parameter {exc}")
-        except Exception as exc:  # an internal failure: say what and where
-            self._fail(f"rotor model construction failed: {exc}\n{traceback.format_exc()}")
-        if s["model_state"] is not None:
-            self._model.set_state(s["model_state"])
+            self._init_error = f"bad parameter {exc}"
+        except Exception as exc:
+            self._init_error = f"rotor model construction failed: {exc}\n{traceback.format_exc()}"
+        if self._init_error:
+            self._model = None
+            self.log(self._init_error, status=Fmi2Status.error)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
+            if self._model is None:
+                self._fail(getattr(self, "_init_error", None) or "rotor model not initialized")
             if self._s["mode"] == "periodic":
                 self._periodic_step()
             else:
                 self._transient_step(current_time, step_size)
-        except RuntimeError:
-            raise
+        except RotorSlave._Failure:
+            return False
         except Exception as exc:
-            self._fail(f"rotor doStep at t={current_time:.6g} s failed: {exc}\n{traceback.format_exc()}")
+            self.log(f"rotor doStep at t={current_time:.6g} s failed: {exc}\n{traceback.format_exc()}",
+                     status=Fmi2Status.error)
+            return False
         self._s["model_state"] = None
         return True
 

@@ -1,0 +1,250 @@
+"""FMI 2.0 co-simulation slave of the fuselage (docs/fmi-interface.md, "Fuselage FMU").
+
+The airframe comes from `Path(self.resources) / "airframe.toml"`. Two modes:
+- periodic: every doStep returns the exact steady periodic response (periodic.py) to the
+  current hub-load Fourier coefficients; the transient-style outputs junction.disp|vel|acc
+  and station.<s>.acc are that periodic response evaluated at psi = omega (t + h);
+- transient: doStep advances the Newmark integration (transient.py) by h with the hub
+  loads held (zero-order hold); periodic outputs are 0.
+
+State save/restore deep-copies all hidden state (inputs, outputs, integrator vectors,
+time); factorization caches are pure functions of the parameters and are kept.
+"""
+from __future__ import annotations
+
+import copy
+import pickle
+import sys
+from pathlib import Path
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from .airframe import load_airframe
+from .errors import AirframeError
+from .model import FuselageModel
+from .periodic import PeriodicSolver, evaluate
+from .transient import NewmarkIntegrator
+
+H_MAX = 16
+LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
+ACCEL = ("ax", "ay", "az")
+MODES = ("periodic", "transient")
+
+# pythonfmu 0.7's loader releases a reference to the slave script's namespace at every
+# instantiation that it never took; the generated slave script (helicosim.build)
+# compensates for it.
+
+
+def coefficient_names(base: str) -> list[str]:
+    """[base.mean, base.cos_1..H_MAX, base.sin_1..H_MAX] (slot order of the arrays)."""
+    return ([f"{base}.mean"] + [f"{base}.cos_{n}" for n in range(1, H_MAX + 1)]
+            + [f"{base}.sin_{n}" for n in range(1, H_MAX + 1)])
+
+
+class FuselageSlave(Fmi2Slave):
+    author = "helicosim"
+    description = "helicosim airframe (paper eq. 32): hub loads in, junction motion out"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.mode = "periodic"
+        self.omega = 40.42
+        self.harmonics = H_MAX
+        try:
+            self.airframe = load_airframe(Path(self.resources) / "airframe.toml")
+            self.model = FuselageModel(self.airframe)
+        except AirframeError as exc:
+            self.log(f"fuselage FMU: bad airframe: {exc}", status=Fmi2Status.error)
+            raise
+        except Exception as exc:
+            self.log(f"fuselage FMU: cannot set up the airframe: {type(exc).__name__}: {exc}",
+                     status=Fmi2Status.error)
+            raise
+        self.stations = list(self.airframe.stations)
+        ns = len(self.stations)
+        nc = 1 + 2 * H_MAX
+        self._s = {
+            "in_p": np.zeros((6, nc)),       # hub.periodic.<L>.*
+            "in_t": np.zeros(6),             # hub.<L>
+            "out_jp": np.zeros((6, nc)),     # junction.periodic.<c>.*
+            "out_jt": np.zeros((3, 6)),      # junction.disp|vel|acc.<c>
+            "out_sp": np.zeros((ns, 3, nc)), # station.<s>.periodic.ax|ay|az.*
+            "out_st": np.zeros((ns, 3)),     # station.<s>.acc.x|y|z
+            "integrator": None,              # Newmark state (transient)
+            "time": None,
+        }
+        self._periodic = None
+        self._integrator = None
+
+        self.register_variable(String("mode", causality=Fmi2Causality.parameter,
+                                      variability=Fmi2Variability.fixed,
+                                      description="periodic | transient",
+                                      getter=lambda: self.mode, setter=self._set_mode))
+        self.register_variable(Real("omega", causality=Fmi2Causality.parameter,
+                                    variability=Fmi2Variability.fixed,
+                                    description="fundamental frequency of the periodic exchange [rad/s]",
+                                    getter=lambda: self.omega, setter=self._set_omega))
+        self.register_variable(Integer("harmonics", causality=Fmi2Causality.parameter,
+                                       variability=Fmi2Variability.fixed,
+                                       description=f"harmonics used (<= {H_MAX})",
+                                       getter=lambda: self.harmonics, setter=self._set_harmonics))
+        for i, load in enumerate(LOADS):
+            for j, name in enumerate(coefficient_names(f"hub.periodic.{load}")):
+                self._register_array(name, "in_p", (i, j), Fmi2Causality.input,
+                                     "hub load on the fuselage, R0 [N, N m]")
+        for i, load in enumerate(LOADS):
+            self._register_array(f"hub.{load}", "in_t", (i,), Fmi2Causality.input,
+                                 "hub load on the fuselage, R0 [N, N m]")
+        for i, c in enumerate(COMPONENTS):
+            for j, name in enumerate(coefficient_names(f"junction.periodic.{c}")):
+                self._register_array(name, "out_jp", (i, j), Fmi2Causality.output,
+                                     "junction displacement [m, rad]")
+        for k, kind in enumerate(("disp", "vel", "acc")):
+            for i, c in enumerate(COMPONENTS):
+                self._register_array(f"junction.{kind}.{c}", "out_jt", (k, i), Fmi2Causality.output,
+                                     f"junction {kind} [SI]")
+        for si, s in enumerate(self.stations):
+            for a, ax in enumerate(ACCEL):
+                for j, name in enumerate(coefficient_names(f"station.{s}.periodic.{ax}")):
+                    self._register_array(name, "out_sp", (si, a, j), Fmi2Causality.output,
+                                         "station acceleration [m/s^2]")
+            for a, c in enumerate(("x", "y", "z")):
+                self._register_array(f"station.{s}.acc.{c}", "out_st", (si, a), Fmi2Causality.output,
+                                     "station acceleration [m/s^2]")
+
+    # ------------------------------------------------------------------ variables
+    def _register_array(self, name, slot, idx, causality, description):
+        def getter(slot=slot, idx=idx):
+            return float(self._s[slot][idx])
+        kw = {}
+        if causality == Fmi2Causality.output:
+            kw["initial"] = Fmi2Initial.exact
+            setter = None
+        else:
+            def setter(v, slot=slot, idx=idx):
+                self._s[slot][idx] = v
+        self.register_variable(Real(name, causality=causality, variability=Fmi2Variability.continuous,
+                                    description=description, start=0.0, getter=getter, setter=setter,
+                                    **kw))
+
+    def _set_mode(self, v):
+        self.mode = str(v)
+
+    def _set_omega(self, v):
+        self.omega = float(v)
+
+    def _set_harmonics(self, v):
+        self.harmonics = int(v)
+
+    class _Failure(Exception):
+        """A problem already logged; do_step turns it into a failed step."""
+
+    def _fail(self, msg):
+        self.log(f"fuselage FMU: {msg}", status=Fmi2Status.error)
+        raise FuselageSlave._Failure(msg)
+
+    def _check_parameters(self):
+        if self.mode not in MODES:
+            self._fail(f"parameter mode must be 'periodic' or 'transient', got {self.mode!r}")
+        if not 0 <= self.harmonics <= H_MAX:
+            self._fail(f"parameter harmonics must be in 0..{H_MAX}, got {self.harmonics}")
+        if self.mode == "periodic" and not (np.isfinite(self.omega) and self.omega > 0):
+            self._fail(f"parameter omega must be > 0 in periodic mode, got {self.omega}")
+
+    # ------------------------------------------------------------------ stepping
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        # Errors are logged and reported by returning False (fmi2DoStep then returns
+        # fmi2Discard), never by raising: pythonfmu 0.7's exception handler decrefs the
+        # slave class and instance once, and freeInstance does it again, which later
+        # crashes the host process in the garbage collector (measured).
+        try:
+            self._check_parameters()
+            if self.mode == "periodic":
+                self._step_periodic(current_time + step_size)
+            else:
+                self._step_transient(step_size)
+            self._s["time"] = current_time + step_size
+        except FuselageSlave._Failure:
+            return False
+        except Exception as exc:
+            self.log(f"fuselage FMU: doStep at t={current_time:g} failed: {type(exc).__name__}: {exc}",
+                     status=Fmi2Status.error)
+            return False
+        return True
+
+    def _step_periodic(self, t_end):
+        p = self._periodic
+        if p is None or p.omega != self.omega or p.harmonics != self.harmonics:
+            self._periodic = p = PeriodicSolver(self.model, self.omega, self.harmonics)
+        nh = self.harmonics
+        f = self._s["in_p"]
+        if not np.all(np.isfinite(f)):
+            self._fail("non-finite periodic hub-load input")
+        mean, cos, sin = p.solve(f[:, 0], f[:, 1:1 + nh].T, f[:, 1 + H_MAX:1 + H_MAX + nh].T)
+        ns = len(self.stations)
+        jp = np.zeros((6, 1 + 2 * H_MAX))
+        jp[:, 0] = mean[:6]
+        jp[:, 1:1 + nh] = cos[:, :6].T
+        jp[:, 1 + H_MAX:1 + H_MAX + nh] = sin[:, :6].T
+        self._s["out_jp"] = jp
+        psi = self.omega * t_end
+        vc, vs = p.derivative(cos, sin, 1)
+        ac, as_ = p.derivative(cos, sin, 2)
+        jt = np.zeros((3, 6))
+        jt[0] = evaluate(mean, cos, sin, psi)[:6]
+        jt[1] = evaluate(0 * mean, vc, vs, psi)[:6]
+        jt[2] = evaluate(0 * mean, ac, as_, psi)[:6]
+        self._s["out_jt"] = jt
+        sp_ = np.zeros((ns, 3, 1 + 2 * H_MAX))
+        st = np.zeros((ns, 3))
+        if ns:
+            sp_[:, :, 1:1 + nh] = ac[:, 6:].T.reshape(ns, 3, nh)
+            sp_[:, :, 1 + H_MAX:1 + H_MAX + nh] = as_[:, 6:].T.reshape(ns, 3, nh)
+            st[:] = evaluate(0 * mean, ac, as_, psi)[6:].reshape(ns, 3)
+        self._s["out_sp"] = sp_
+        self._s["out_st"] = st
+
+    def _step_transient(self, h):
+        if not h > 0:
+            self._fail(f"transient doStep needs a step size > 0, got {h}")
+        if self._integrator is None:
+            self._integrator = NewmarkIntegrator(self.model)
+            if self._s["integrator"] is not None:
+                self._integrator.set_state(self._s["integrator"])
+        f_hub = self._s["in_t"]
+        if not np.all(np.isfinite(f_hub)):
+            self._fail("non-finite hub-load input")
+        m = self.model
+        self._integrator.step(m.B @ f_hub, h)
+        it = self._integrator
+        out = np.stack([m.out_rows @ it.u, m.out_rows @ it.v, m.out_rows @ it.a])
+        self._s["out_jt"] = out[:, :6].copy()
+        self._s["out_st"] = out[2, 6:].reshape(-1, 3).copy()
+        self._s["out_jp"] = np.zeros_like(self._s["out_jp"])
+        self._s["out_sp"] = np.zeros_like(self._s["out_sp"])
+        self._s["integrator"] = it.get_state()
+
+    # ------------------------------------------------------------------ FMU state
+    def _get_fmu_state(self):
+        return {"s": copy.deepcopy(self._s), "mode": self.mode, "omega": self.omega,
+                "harmonics": self.harmonics}
+
+    def _set_fmu_state(self, state):
+        self._s = copy.deepcopy(state["s"])
+        self.mode, self.omega, self.harmonics = state["mode"], state["omega"], state["harmonics"]
+        if self._integrator is not None:
+            if self._s["integrator"] is None:
+                self._integrator = None
+            else:
+                self._integrator.set_state(self._s["integrator"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes):
+        return pickle.loads(state)
