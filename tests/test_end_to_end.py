@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -69,8 +70,8 @@ def test_stiff_heavy_airframe_reproduces_rigid_hub(workdir, scenario):
     # N_b/rev loads by per cent).
     (workdir / "stiff.toml").write_text(STIFF_HEAVY)
     text = (SCENARIOS / f"{scenario}.toml").read_text()
-    text = text.replace('airframe = "../fmus/fuselage/airframes/shaft-only.toml"', 'airframe = "stiff.toml"')
-    assert 'airframe = "stiff.toml"' in text
+    text, n = re.subn(r'(?m)^airframe = ".*"', 'airframe = "stiff.toml"', text)
+    assert n == 1
     (workdir / f"{scenario}-stiff.toml").write_text(text)
     a = cosim(workdir, "run", f"{scenario}-stiff.toml", "--summary", "coupled.json")
     assert a.returncode == 0, a.stdout + a.stderr
