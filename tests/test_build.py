@@ -51,3 +51,19 @@ def test_changed_airframe_rebuilds_and_stale_code_never_runs(tmp_path):
             inst.close()
     assert len(ids) == 2
     assert responses[0] != responses[1]
+
+
+def test_bad_airframe_is_a_one_line_input_error(tmp_path, capsys):
+    # `cosim build` checks the airframe before pythonfmu sees it: exit 2, one line naming
+    # the file, the entry and the problem, no traceback.
+    from helicosim.cli import main
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[airframe]\nname = "bad"\njunction = "hub"\n[nodes]\nhub = [0, 0, 0]\n'
+                   '[[springs]]\nnodes = ["hub", "nowhere"]\nk = [1, 1, 1, 1, 1, 1]\n')
+    code = main(["build", str(bad), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert len(lines) == 1 and "bad.toml" in lines[0] and "springs[1].nodes" in lines[0] \
+        and "nowhere" in lines[0], err
+    assert "Traceback" not in err

@@ -148,7 +148,22 @@ def build_fuselage(airframe_toml: str | os.PathLike, outdir: str | os.PathLike =
     airframe = Path(airframe_toml).resolve()
     if not airframe.is_file():
         raise FileNotFoundError(f"{airframe_toml}: airframe file not found")
+    check_airframe(airframe_toml)
     return _build(FUSELAGE, Path(outdir) / f"fuselage-{airframe.stem}.fmu", airframe)
+
+
+def check_airframe(airframe_toml) -> None:
+    """Parse and assemble the airframe before building, so a bad file is a user error
+    (InputError: one line naming the file, the table/entry and the problem) instead of
+    a pythonfmu failure with a traceback."""
+    from helicosim_fuselage import FuselageModel, load_airframe
+    from helicosim_fuselage.errors import AirframeError
+
+    from .errors import InputError
+    try:
+        FuselageModel(load_airframe(Path(airframe_toml)))
+    except AirframeError as exc:
+        raise InputError(exc.file, exc.key, exc.message) from None
 
 
 def default_airframes() -> list[Path]:
