@@ -353,6 +353,10 @@ def cmd_modes(args) -> int:
                          "(use --campbell)")
     scenario = load_scenario(path, args.set or [], purpose="modes")
     omegas = _omegas(args, scenario)
+    if scenario["rotor.blade.model"] != "elastic":
+        raise InputError(path, "rotor.blade.model",
+                         'cosim modes computes finite-element blade modes: set rotor.blade.model = '
+                         '"elastic" with EI_flap, EI_lag, GJ and EA (or --set rotor.blade.model=elastic ...)')
     mod = _import_optional("helicosim_rotor.cli_modes", "cosim modes SCENARIO.toml")
     return _exit_of(mod.main(rotor_parameters(scenario), omegas, args.summary, args.campbell))
 

@@ -161,6 +161,8 @@ class Fmu:
         done = []
         s = self.slave
         for name, value in params.items():
+            if value is None:   # an optional key left unset: the FMU's own default applies
+                continue
             var = self.variables.get(name)
             if var is None:
                 if only_existing:

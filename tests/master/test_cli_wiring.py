@@ -95,6 +95,9 @@ def test_modes_dispatches_scenarios_and_airframes(tmp_path, monkeypatch, capsys)
                 main=lambda path, summary, png: got.update(fuselage=(path, summary, png)) or 0)
     sc = tmp_path / "s.toml"
     sc.write_text('configuration = "rigid-hub"\n[rotor]\nomega = 30.0\n')
+    code, _, err = run(["modes", sc], capsys)      # rigid blades have no FE modes
+    assert code == 2 and "rotor.blade.model" in err and "s.toml" in err
+    sc.write_text('configuration = "rigid-hub"\n[rotor]\nomega = 30.0\n[rotor.blade]\nmodel = "elastic"\n')
     assert run(["modes", sc], capsys)[0] == 0
     params, omegas, summary, campbell = got["rotor"]
     assert params == rotor_parameters(load_scenario(sc, purpose="modes")) and omegas == [30.0]
@@ -122,7 +125,7 @@ def test_airframe_rule():
 def test_missing_optional_modules_exit_1_with_a_clear_message(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "helicosim_rotor.cli_modes", None)  # import fails
     sc = tmp_path / "s.toml"
-    sc.write_text('configuration = "rigid-hub"\n')
+    sc.write_text('configuration = "rigid-hub"\n[rotor.blade]\nmodel = "elastic"\n')
     code, _, err = run(["modes", sc], capsys)
     assert code == 1 and "helicosim_rotor.cli_modes" in err and "Traceback" not in err
 

@@ -7,6 +7,7 @@ Lists are comma-separated Strings, tables JSON Strings (docs/fmi-interface.md).
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 
@@ -39,6 +40,30 @@ PARAMETERS: tuple[Param, ...] = (
     Param("rotor.blade.lift_slope", "Real", 5.73, "1/rad", "section lift-curve slope a"),
     Param("rotor.blade.cd0", "Real", 0.01, "", "section profile drag coefficient"),
     Param("rotor.blade.mass_per_length", "Real", 7.2, "kg/m", "blade mass per unit length"),
+    # elastic blade (issue 3; blade/config.py). "Not given" is encoded as 0 for the
+    # stiffnesses and -1 for the offsets and ka (their defaults are derived), "" for sections.
+    Param("rotor.blade.elements", "Integer", 8, "", "finite elements per blade (elastic)"),
+    Param("rotor.blade.gauss_points", "Integer", 5, "", "structural Gauss points per element"),
+    Param("rotor.blade.aero_points", "Integer", 6, "", "aerodynamic Gauss points per element"),
+    Param("rotor.blade.modes", "Integer", 0, "", "0: full finite-element blade; n > 0: n vacuum modes"),
+    Param("rotor.blade.EI_flap", "Real", 0.0, "N.m2", "flapwise bending stiffness (0: not given)"),
+    Param("rotor.blade.EI_lag", "Real", 0.0, "N.m2", "chordwise bending stiffness (0: not given)"),
+    Param("rotor.blade.GJ", "Real", 0.0, "N.m2", "torsional stiffness (0: not given)"),
+    Param("rotor.blade.EA", "Real", 0.0, "N", "axial stiffness (0: not given)"),
+    Param("rotor.blade.km", "Real", -1.0, "m", "polar mass radius of gyration (-1: from km1, km2)"),
+    Param("rotor.blade.km1", "Real", 0.0, "m", "flapwise principal mass radius of gyration"),
+    Param("rotor.blade.km2", "Real", 0.0, "m", "chordwise principal mass radius of gyration"),
+    Param("rotor.blade.ka", "Real", -1.0, "m", "polar radius of gyration of the modulus-weighted area (-1: = km)"),
+    Param("rotor.blade.cg_offset", "Real", 0.0, "m", "c.g. offset from the elastic axis, chordwise (+ leading edge)"),
+    Param("rotor.blade.cg_offset_normal", "Real", 0.0, "m", "c.g. offset, normal (+ up)"),
+    Param("rotor.blade.tc_offset", "Real", 0.0, "m", "tension-centre offset, chordwise"),
+    Param("rotor.blade.tc_offset_normal", "Real", 0.0, "m", "tension-centre offset, normal"),
+    Param("rotor.blade.sections", "String", "", "", "non-uniform section table (JSON list of rows; '' = uniform)"),
+    Param("rotor.root.lag_hinge_offset", "Real", -1.0, "m", "lag hinge position (-1: at the flap hinge)"),
+    Param("rotor.root.pitch_bearing_offset", "Real", -1.0, "m", "pitch bearing position (-1: at the lag hinge)"),
+    Param("rotor.root.attachment_offset", "Real", -1.0, "m", "blade attachment (-1: at the pitch bearing)"),
+    Param("rotor.root.precone", "Real", 0.0, "rad", "precone"),
+    Param("rotor.root.presweep", "Real", 0.0, "rad", "presweep (+ toward the leading edge)"),
     Param("flight.theta0", "Real", 0.0, "rad", "collective pitch at r/R = flight.theta0_station"),
     Param("flight.theta1c", "Real", 0.0, "rad", "lateral cyclic (cos psi) pitch"),
     Param("flight.theta1s", "Real", 0.0, "rad", "longitudinal cyclic (sin psi) pitch"),
@@ -126,6 +151,24 @@ def validate(values: dict) -> dict:
                 raise ParameterError("rotor.root.locked", f"the rigid blade needs {dof} locked")
     if v["flight.inflow.model"] not in ("fixed", "uniform", "drees"):
         raise ParameterError("flight.inflow.model", f"must be fixed, uniform or drees, got {v['flight.inflow.model']!r}")
+    # elastic-blade encodings of "not given" -> absent (blade/config.py derives the default)
+    for name in ("rotor.blade.EI_flap", "rotor.blade.EI_lag", "rotor.blade.GJ", "rotor.blade.EA"):
+        if v[name] == 0.0:
+            v[name] = None
+    for name in ("rotor.blade.km", "rotor.blade.ka", "rotor.root.lag_hinge_offset", "rotor.root.pitch_bearing_offset",
+                 "rotor.root.attachment_offset"):
+        if v[name] < 0.0:
+            v[name] = None
+    sections = v["rotor.blade.sections"]
+    if isinstance(sections, str):
+        if sections.strip():
+            try:
+                sections = json.loads(sections)
+            except json.JSONDecodeError as exc:
+                raise ParameterError("rotor.blade.sections", f"not valid JSON: {exc}") from None
+        else:
+            sections = None
+    v["rotor.blade.sections"] = sections
     N = v["solver.harmonics"]
     if not 1 <= N <= H_MAX:
         raise ParameterError("solver.harmonics", f"must be between 1 and {H_MAX}, got {N}")

@@ -20,9 +20,9 @@ which is what makes the convergence quadratic.
 
 Linear solves: small systems (n_t * ndof <= DENSE_LIMIT, e.g. rigid blades) are
 factorized densely. Large ones (finite-element blades) use GMRES on the collocation
-operator, preconditioned by the same operator with azimuth-averaged blocks, which
-the Fourier transform block-diagonalizes: one ndof x ndof solve per harmonic. The
-Krylov tolerance is far below the Newton tolerance, so the convergence stays
+operator, preconditioned by its harmonic-balance form with the azimuthal variation
+of the coefficients kept up to 3/rev (block-banded in the harmonic index, sparse LU)
+or, failing that, by the azimuth-averaged operator. The Krylov tolerance is far below the Newton tolerance, so the convergence stays
 quadratic.
 """
 from __future__ import annotations
@@ -63,7 +63,7 @@ class PeriodicProblem:
 
     def __init__(self, nb: int, nt: int, ndof: int, omega: float,
                  blade_residual: Callable, momentum: Callable | None, thrust_scale: float,
-                 residual_scale: np.ndarray | float = 1.0):
+                 residual_scale: np.ndarray | float = 1.0, blade_jacobians: Callable | None = None):
         self.nb, self.nt, self.ndof, self.omega = nb, nt, ndof, omega
         D = differentiation_matrix(nt)
         self.D1 = omega * D
@@ -72,6 +72,7 @@ class PeriodicProblem:
         self.momentum = momentum
         self.thrust_scale = thrust_scale
         self.residual_scale = residual_scale
+        self.blade_jacobians = blade_jacobians
 
     def rates(self, q):
         qd = np.einsum("tu,bui->bti", self.D1, q)
@@ -94,6 +95,9 @@ class PeriodicProblem:
         the matching thrust derivatives, plus dR/dlambda0 and dthrust/dlambda0."""
         nb, nt, n = self.nb, self.nt, self.ndof
         qd, qdd = self.rates(q)
+        if self.blade_jacobians is not None:
+            # the model's own exact linearization (same layout as below)
+            return self.blade_jacobians(q, qd, qdd, lambda0)
         blocks = []
         tblocks = []
         for which in range(3):
@@ -121,7 +125,7 @@ class PeriodicProblem:
         return J.reshape(nt * n, nt * n)
 
     def blade_operator(self, A, B, C):
-        """Matrix-free J v for one blade and its averaged-coefficient preconditioner."""
+        """Matrix-free J v for one blade."""
         nt, n = self.nt, self.ndof
         D1, D2 = self.D1, self.D2
 
@@ -131,6 +135,11 @@ class PeriodicProblem:
                    + np.einsum("tij,tj->ti", C, D2 @ v))
             return out.reshape(-1)
 
+        return matvec
+
+    def averaged_preconditioner(self, A, B, C):
+        """J with azimuth-averaged blocks: block-diagonal per harmonic after an FFT."""
+        nt, n = self.nt, self.ndof
         k = np.fft.fftfreq(nt, d=1.0 / nt)
         if nt % 2 == 0:
             k[nt // 2] = 0.0                 # as in differentiation_matrix
@@ -142,26 +151,88 @@ class PeriodicProblem:
             R = np.fft.fft(np.asarray(r).reshape(nt, n), axis=0)
             return np.real(np.fft.ifft(np.einsum("kij,kj->ki", Pinv, R), axis=0)).reshape(-1)
 
-        return matvec, precondition
+        return precondition
+
+    def difference_preconditioner(self, A, B, C):
+        """J with second-order periodic central differences in time instead of the spectral
+        matrix: keeps the azimuthal variation of every block, block-banded, sparse LU."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+        nt, n = self.nt, self.ndof
+        h = 2.0 * np.pi / (self.omega * nt)
+        eye_t = sp.identity(nt, format="csr")
+        shift_p = sp.csr_matrix(np.roll(np.eye(nt), 1, axis=1))      # (S v)_j = v_{j+1}
+        shift_m = shift_p.T
+        Dfd1 = (shift_p - shift_m) / (2 * h)
+        Dfd2 = (shift_p - 2 * eye_t + shift_m) / (h * h)
+        In = sp.identity(n, format="csr")
+        bd = lambda X: sp.block_diag(list(X), format="csr")
+        P = (bd(A) + bd(B) @ sp.kron(Dfd1, In, format="csr")
+             + bd(C) @ sp.kron(Dfd2, In, format="csr")).tocsc()
+        lu = spla.splu(P)
+        return lambda r: lu.solve(np.asarray(r, dtype=float))
+
+    def harmonic_preconditioner(self, A, B, C, bandwidth: int = 3):
+        """J in the harmonic (Fourier) basis, keeping the azimuthal variation of the blocks up
+        to `bandwidth` per rev: J_kl = A^_(k-l) + B^_(k-l) (i Omega l) + C^_(k-l) (i Omega l)^2
+        for cyclic |k - l| <= bandwidth (harmonic balance with the coefficient spectrum
+        truncated). Exact spectral derivatives, block-banded, sparse complex LU."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+        nt, n = self.nt, self.ndof
+        kk = np.fft.fftfreq(nt, d=1.0 / nt)
+        if nt % 2 == 0:
+            kk[nt // 2] = 0.0
+        s = 1j * self.omega * kk
+        Ah, Bh, Ch = (np.fft.fft(X, axis=0) / nt for X in (A, B, C))
+        rows, cols, vals = [], [], []
+        ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        m = min(bandwidth, nt // 2)
+        for k in range(nt):
+            for d in range(-m, m + 1):
+                l = (k - d) % nt
+                blk = Ah[d % nt] + Bh[d % nt] * s[l] + Ch[d % nt] * s[l] ** 2
+                rows.append(k * n + ii.ravel())
+                cols.append(l * n + jj.ravel())
+                vals.append(blk.ravel())
+        P = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(nt * n, nt * n))
+        lu = spla.splu(P)
+
+        def precondition(r):
+            R = np.fft.fft(np.asarray(r, dtype=float).reshape(nt, n), axis=0).reshape(-1)
+            Z = lu.solve(R.astype(complex)).reshape(nt, n)
+            return np.real(np.fft.ifft(Z, axis=0)).reshape(-1)
+
+        return precondition
 
     def blade_solver(self, A, B, C, method: str = "auto"):
-        """A function rhs -> J^{-1} rhs for one blade (dense LU or preconditioned GMRES)."""
+        """A function rhs -> J^{-1} rhs for one blade (dense LU or preconditioned GMRES).
+
+        GMRES tries the truncated harmonic-balance preconditioner first (it keeps the
+        azimuthal variation that forward flight brings), then the azimuth-averaged one;
+        if neither reaches the tolerance the step fails loudly.
+        """
         size = self.nt * self.ndof
         if method == "dense" or (method == "auto" and size <= DENSE_LIMIT):
             lu = scipy.linalg.lu_factor(self.blade_jacobian(A, B, C), check_finite=False)
             return lambda rhs: scipy.linalg.lu_solve(lu, rhs)
         import scipy.sparse.linalg as spla
-        matvec, precondition = self.blade_operator(A, B, C)
-        J = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
-        M = spla.LinearOperator((size, size), matvec=precondition, dtype=float)
+        J = spla.LinearOperator((size, size), matvec=self.blade_operator(A, B, C), dtype=float)
+        makers = [self.harmonic_preconditioner, self.averaged_preconditioner]
+        cache = {}
 
         def solve(rhs):
             if not np.any(rhs):
                 return np.zeros_like(rhs)
-            x, info = spla.gmres(J, rhs, M=M, rtol=1e-12, atol=0.0, restart=80, maxiter=20)
-            if info != 0:
-                raise RuntimeError(f"GMRES did not converge on the linearized periodic system (info={info})")
-            return x
+            for i, make in enumerate(makers):
+                if i not in cache:
+                    cache[i] = spla.LinearOperator((size, size), matvec=make(A, B, C), dtype=float)
+                x, info = spla.gmres(J, rhs, M=cache[i], rtol=1e-11, atol=0.0, restart=100, maxiter=8)
+                if info == 0:
+                    return x
+            raise RuntimeError("GMRES did not converge on the linearized periodic system "
+                               "(neither the harmonic nor the averaged preconditioner)")
 
         return solve
 

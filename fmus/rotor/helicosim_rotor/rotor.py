@@ -24,7 +24,7 @@ from .blade.base import BladeEnvironment, Controls, RotorContext
 from .blade.rigid import RigidBlade
 from .inflow import InflowModel
 from .kinematics import HubMotion, frame_kinematics
-from .parameters import H_MAX, MAX_BLADES, validate
+from .parameters import H_MAX, MAX_BLADES, ParameterError, validate
 from .periodic import PeriodicProblem, solve_periodic
 from .transient import GeneralizedAlpha
 
@@ -44,7 +44,11 @@ def build_blade(p: dict):
                           flap_damping=p["rotor.root.flap_damping"],
                           flap_locked="flap" in locked, root_cutout=p["rotor.root_cutout"])
     from .blade.elastic import ElasticBlade   # issue 3
-    return ElasticBlade.from_parameters(p)
+    from .blade.section import BladeInputError
+    try:
+        return ElasticBlade.from_parameters(p)
+    except BladeInputError as exc:
+        raise ParameterError(getattr(exc, "key", "rotor.blade"), getattr(exc, "message", str(exc))) from None
 
 
 @dataclass
@@ -150,8 +154,13 @@ class RotorModel:
         scale = getattr(self.blade, "residual_scale", None)
         if scale is None:
             scale = self._default_residual_scale()
+        jac = None
+        if hasattr(self.blade, "jacobians"):
+            def jac(q, qd, qdd, lambda0):
+                env_real.lambda0 = lambda0
+                return self.blade.jacobians(q, qd, qdd, env_real)
         problem = PeriodicProblem(nb, nt, n, self.omega, blade_residual, momentum,
-                                  self.context.thrust_scale, scale)
+                                  self.context.thrust_scale, scale, blade_jacobians=jac)
         if self._warm is not None and self._warm[0].shape == (nb, nt, n):
             q0, lam0 = self._warm
         else:
