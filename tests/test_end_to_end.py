@@ -125,3 +125,21 @@ def test_blade_passage_filter_does_not_change_the_answer(workdir):
         a, b = harmonics(runs["blade-passage"], name), harmonics(runs["none"], name)
         assert np.max(np.abs(a - b)) < 1e-6 * T, name
     assert runs["blade-passage"]["iterations"] < runs["none"]["iterations"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["hover-elastic", "forward-elastic"])
+def test_elastic_blades_run_coupled_with_the_shaft_only_airframe(workdir, scenario):
+    # Issue 3 end to end: the finite-element blades (6 elements, soft in-plane root) coupled
+    # with the shaft-only airframe converge; the blade outputs of the contract are present.
+    # Slow (about 1 min for hover, several for forward flight): `pytest -m slow`.
+    proc = cosim(workdir, "run", SCENARIOS / f"{scenario}.toml", "--summary", f"{scenario}.json",
+                 timeout=3600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    s = json.loads((workdir / f"{scenario}.json").read_text())
+    assert s["converged"] is True and s["thrust"] > 1.5e4
+    for q in ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag", "tip_flap_acc",
+              "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist"):
+        assert q in s["blade"], q
+    # soft in-plane: a steady lag angle of the order of the torque over the lag stiffness
+    assert 1e-3 < s["blade"]["lag"]["mean"] < 0.1
