@@ -92,11 +92,13 @@ def model_identifier(fmu: Path) -> str | None:
     return None if cs is None else cs.get("modelIdentifier")
 
 
-def _build(kind: _FmuKind, dest: Path, airframe: Path | None) -> Path:
+def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> Path:
     digest = content_hash(kind, airframe)
     name = f"{kind.model_prefix}_{digest}"
     if dest.exists() and model_identifier(dest) == name:
         return dest
+    if precheck is not None:
+        precheck()
     dest.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="helicosim_build_") as tmp:
         tmp = Path(tmp)
@@ -148,8 +150,8 @@ def build_fuselage(airframe_toml: str | os.PathLike, outdir: str | os.PathLike =
     airframe = Path(airframe_toml).resolve()
     if not airframe.is_file():
         raise FileNotFoundError(f"{airframe_toml}: airframe file not found")
-    check_airframe(airframe_toml)
-    return _build(FUSELAGE, Path(outdir) / f"fuselage-{airframe.stem}.fmu", airframe)
+    return _build(FUSELAGE, Path(outdir) / f"fuselage-{airframe.stem}.fmu", airframe,
+                  precheck=lambda: check_airframe(airframe_toml))
 
 
 def check_airframe(airframe_toml) -> None:

@@ -1,5 +1,5 @@
-"""The junction contract of a fuselage FMU (docs/fmi-interface.md, "Fuselage FMU";
-docs/fuselage.md, "Junction contract"): the variables any fuselage FMU must have so the
+"""The junction contract of a fuselage FMU (README.md ("FMU variables"), "Fuselage FMU";
+README.md ("Fuselage"), "Junction contract"): the variables any fuselage FMU must have so the
 master can couple it. Used by `cosim check FUSELAGE.fmu` and by `cosim run` before it
 starts.
 

@@ -1,7 +1,7 @@
 """Periodic quantities as truncated Fourier series (the FMUs' periodic exchange).
 
 x(psi) = mean + sum_{n=1..N} (cos_n cos(n psi) + sin_n sin(n psi)),  psi = Omega t
-(docs/fmi-interface.md). A series is stored as a vector [mean, cos_1..cos_N, sin_1..sin_N]
+(README.md ("FMU variables")). A series is stored as a vector [mean, cos_1..cos_N, sin_1..sin_N]
 of length 2N+1 ("coefficient vector"); a (m, 2N+1) array holds m quantities.
 Time derivatives follow exactly from d/dt = Omega d/dpsi, which is why only the junction
 displacements cross the FMU boundary.

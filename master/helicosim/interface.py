@@ -1,4 +1,4 @@
-"""The periodic exchange of the junction contract (docs/fmi-interface.md), seen from the master.
+"""The periodic exchange of the junction contract (README.md ("FMU variables")), seen from the master.
 
 `RotorPeriodic` and `FuselagePeriodic` wrap one `Fmu` each and expose exactly the
 calls the partition iteration needs (paper section 3 (b) and (c)):

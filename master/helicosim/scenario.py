@@ -3,7 +3,7 @@
 Every scenario key of the contract (issue 2, section 5) plus the master's own `[solver]`
 keys is declared once in `SCHEMA` as a `Key` (type, unit, default, check, one-line doc).
 Validation, default filling, the rotor-FMU parameter map and the Markdown key reference
-(`key_reference_markdown`, used for docs/master.md) are all derived from that table, so
+(`key_reference_markdown`, used for README.md) are all derived from that table, so
 adding a key (e.g. issue 3's section tables) is one `Key(...)` line.
 
 Paths given in a scenario file are relative to the scenario file's folder; paths given
@@ -23,8 +23,8 @@ from typing import Any, Callable
 
 from .errors import InputError
 
-MAX_BLADES = 8  # blade output slots of the rotor FMU (docs/fmi-interface.md)
-H_MAX = 16  # harmonic slots of the periodic exchange (docs/fmi-interface.md)
+MAX_BLADES = 8  # blade output slots of the rotor FMU (README.md ("FMU variables"))
+H_MAX = 16  # harmonic slots of the periodic exchange (README.md ("FMU variables"))
 
 SET_SOURCE = "--set"
 
@@ -616,7 +616,7 @@ def update_key_reference(doc_path) -> None:
 
 if __name__ == "__main__":
     # python -m helicosim.scenario              -> print the key table
-    # python -m helicosim.scenario --update DOC -> rewrite the table in DOC (docs/master.md)
+    # python -m helicosim.scenario --update DOC -> rewrite the table in DOC (README.md)
     import sys
     if len(sys.argv) == 3 and sys.argv[1] == "--update":
         update_key_reference(sys.argv[2])

@@ -153,8 +153,8 @@ def test_key_reference_lists_every_key_and_docs_are_in_sync():
     table = key_reference_markdown()
     for k in KEYS:
         assert f"| `{k}` |" in table
-    doc = REPO / "docs" / "master.md"
-    assert table in doc.read_text(), "docs/master.md: regenerate the key table " \
+    doc = REPO / "README.md"
+    assert table in doc.read_text(), "README.md: regenerate the key table " \
         "(python -c 'from helicosim.scenario import key_reference_markdown as k; print(k())')"
 
 

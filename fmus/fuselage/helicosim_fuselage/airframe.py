@@ -3,7 +3,7 @@
 The airframe is the structure of the paper's eq. (32),
 [M_F]{u_F''} + [C_F]{u_F'} + [K_F]{u_F} = {f_HF(t)} + {f_F(t)}, written in the hub /
 fuselage frame R0 (x aft, y starboard, z up the shaft; SI units). The format is
-documented in docs/fuselage.md; in short:
+documented in README.md ("Fuselage"); in short:
 
     [airframe]      name, description, junction (node), mass_matrix, trim_frequency
     [nodes]         NAME = [x, y, z]

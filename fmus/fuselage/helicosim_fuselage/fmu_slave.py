@@ -1,4 +1,4 @@
-"""FMI 2.0 co-simulation slave of the fuselage (docs/fmi-interface.md, "Fuselage FMU").
+"""FMI 2.0 co-simulation slave of the fuselage (README.md ("FMU variables"), "Fuselage FMU").
 
 The airframe comes from `Path(self.resources) / "airframe.toml"`. Two modes:
 - periodic: every doStep returns the exact steady periodic response (periodic.py) to the

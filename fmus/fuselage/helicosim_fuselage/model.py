@@ -10,7 +10,7 @@ transformation u_full = T q:
   touch) are dropped, so the reduced matrices have no empty rows.
 
 Free-free airframes (no supports, no springs to ground) have six rigid-body modes R
-(M-orthonormal, about the CG). Their treatment (docs/fuselage.md, "zero harmonic"):
+(M-orthonormal, about the CG). Their treatment (README.md ("Fuselage"), "zero harmonic"):
 - mean load (zero harmonic): inertia relief. The rigid-body part of the mean hub load is
   balanced by gravity and trim (the paper solves no coupled trim); the mean deflection
   is the elastic part in mean axes, K u = F - M R R^T F with R^T M u = 0.

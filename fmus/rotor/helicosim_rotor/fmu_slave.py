@@ -1,4 +1,4 @@
-"""The rotor FMU (FMI 2.0 co-simulation, pythonfmu): docs/fmi-interface.md.
+"""The rotor FMU (FMI 2.0 co-simulation, pythonfmu): README.md ("FMU variables").
 
 Two modes in one FMU:
 - periodic: every doStep returns the rotor's periodic response to the current

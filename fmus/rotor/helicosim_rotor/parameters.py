@@ -3,7 +3,7 @@
 Each parameter is named by its dotted scenario path and carries its FMI type,
 default (the start value in modelDescription.xml), unit and meaning. The master
 sets every parameter explicitly; the defaults serve FMI tools that do not.
-Lists are comma-separated Strings, tables JSON Strings (docs/fmi-interface.md).
+Lists are comma-separated Strings, tables JSON Strings (README.md ("FMU variables")).
 """
 from __future__ import annotations
 
