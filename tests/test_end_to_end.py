@@ -143,3 +143,30 @@ def test_elastic_blades_run_coupled_with_the_shaft_only_airframe(workdir, scenar
         assert q in s["blade"], q
     # soft in-plane: a steady lag angle of the order of the torque over the lag stiffness
     assert 1e-3 < s["blade"]["lag"]["mean"] < 0.1
+
+
+def test_run_and_check_refuse_a_fuselage_fmu_with_a_renamed_junction_variable(workdir, tmp_path):
+    # A fuselage FMU made elsewhere that renames one junction output: `cosim check` and
+    # `cosim run` both refuse it (exit 2) and name the variable; the run starts no coupling.
+    import zipfile
+    from helicosim.build import build_fuselage
+    good = build_fuselage(REPO / "fmus" / "fuselage" / "airframes" / "shaft-only.toml", workdir / "build" / "fmus")
+    bad = tmp_path / "renamed.fmu"
+    with zipfile.ZipFile(good) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text, n = re.subn(r'name="junction\.periodic\.x\.cos_3"', 'name="junction.periodic.x.c3"',
+                                  data.decode(), count=1)
+                assert n == 1
+                data = text.encode()
+            zout.writestr(item, data)
+    check = cosim(workdir, "check", bad)
+    assert check.returncode == 2 and "junction.periodic.x.cos_3" in check.stdout + check.stderr
+    text = (SCENARIOS / "hover.toml").read_text()
+    text, n = re.subn(r'(?m)^airframe = ".*"', f'fmu = "{bad}"', text)
+    assert n == 1
+    (tmp_path / "s.toml").write_text(text)
+    run = cosim(workdir, "run", tmp_path / "s.toml", "--summary", tmp_path / "s.json")
+    assert run.returncode == 2 and "junction.periodic.x.cos_3" in run.stdout + run.stderr
+    assert "iteration   1" not in run.stdout
