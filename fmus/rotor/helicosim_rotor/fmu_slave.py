@@ -200,7 +200,7 @@ class RotorSlave(Fmi2Slave):
         s, m = self._s, self._model
         hub = self._hub_now()
         if m.transient is None:
-            m.start_transient(t)
+            m.start_transient(t, hub=hub)
         m.step_transient(t, h, hub)
         out = m.transient_outputs(hub)
         if not np.all(np.isfinite(out["loads"])):

@@ -208,17 +208,41 @@ class RotorModel:
         return float(lam)
 
     # -- transient --------------------------------------------------------------------
-    def start_transient(self, t0: float = 0.0, rho_inf: float = 0.9):
+    def start_transient(self, t0: float = 0.0, rho_inf: float = 0.9, hub: HubMotion | None = None):
+        """Start at rest in the rotating frame, in quasi-static equilibrium at t0
+        (R(q, 0, 0) = 0: centrifugal stretch, coning, elastic deflection under the t0 loads),
+        so the march begins from a deformed state instead of an impulsive load on the
+        undeformed blade (which a stiff axial DOF turns into a violent start)."""
         n = self.blade.ndof
         z = np.zeros((self.nb, n))
-        self.transient = {"t": float(t0), "q": z.copy(), "qd": z.copy(), "qdd": z.copy(), "a": z.copy(),
-                          "lambda0": self._initial_lambda(), "rho_inf": rho_inf}
+        lam = self._initial_lambda()
+        q = z.copy()
+        if n:
+            env = self.environment(np.asarray(t0), hub or HubMotion.still(), lam)
+            for _ in range(50):
+                R, _ = self.blade.residual(q, z, z, env)
+                if hasattr(self.blade, "jacobians"):
+                    K = self.blade.jacobians(q, z, z, env)[0][0]
+                else:
+                    K = np.zeros((self.nb, n, n))
+                    for j in range(n):
+                        e = np.zeros(n, dtype=complex)
+                        e[j] = 1e-30j
+                        K[..., j] = np.imag(self.blade.residual(q + e, z, z, env)[0]) / 1e-30
+                dq = -np.linalg.solve(K, R[..., None])[..., 0]
+                q = q + dq
+                if np.max(np.abs(dq)) <= 1e-12 * (1.0 + np.max(np.abs(q))):
+                    break
+            if not np.all(np.isfinite(q)):
+                q = z.copy()
+        self.transient = {"t": float(t0), "q": q, "qd": z.copy(), "qdd": z.copy(), "a": z.copy(),
+                          "lambda0": lam, "rho_inf": rho_inf}
 
     def step_transient(self, t: float, h: float, hub: HubMotion) -> None:
         """March from t to t + h with the hub motion held constant (zero-order hold)."""
         st = self.transient
         if st is None:
-            self.start_transient(t)
+            self.start_transient(t, hub=hub)
             st = self.transient
         integrator = GeneralizedAlpha(st["rho_inf"])
         dt_max = 2.0 * np.pi / (self.omega * self.p["solver.steps_per_rev"])
@@ -232,8 +256,13 @@ class RotorModel:
                 R, _ = self.blade.residual(q, qd, qdd, env)
                 return R
 
+            jac = None
+            if hasattr(self.blade, "jacobians"):
+                def jac(q, qd, qdd):
+                    return self.blade.jacobians(q, qd, qdd, env)[0]
             st["q"], st["qd"], st["qdd"], st["a"], _ = integrator.step(
-                residual, st["q"], st["qd"], st["qdd"], st["a"], dt, tol=self.p["solver.newton_tolerance"])
+                residual, st["q"], st["qd"], st["qdd"], st["a"], dt, tol=self.p["solver.newton_tolerance"],
+                jacobians=jac)
             if self.inflow.iterated:
                 # Pitt-Peters uniform dynamic inflow: (8/3pi)/Omega dlambda/dt = C_T - 2 V lambda,
                 # whose equilibrium is the momentum balance of the periodic solver

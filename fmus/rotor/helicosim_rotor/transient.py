@@ -29,8 +29,12 @@ class GeneralizedAlpha:
         self.gamma = 0.5 + self.alpha_f - self.alpha_m
         self.beta = 0.25 * (self.gamma + 0.5) ** 2
 
-    def step(self, residual: Callable, q, qd, qdd, a, h: float, *, tol: float = 1e-10, max_iter: int = 20):
-        """Advance (q, qd, qdd, a) of shape (nb, ndof) over h; residual(q, qd, qdd) -> (nb, ndof)."""
+    def step(self, residual: Callable, q, qd, qdd, a, h: float, *, tol: float = 1e-10, max_iter: int = 20,
+             jacobians: Callable | None = None):
+        """Advance (q, qd, qdd, a) of shape (nb, ndof) over h; residual(q, qd, qdd) -> (nb, ndof).
+
+        jacobians(q, qd, qdd) -> (dR/dq, dR/dqd, dR/dqdd), each (nb, ndof, ndof), when the
+        model has its own exact linearization (else complex step along each DOF)."""
         am, af, g, b = self.alpha_m, self.alpha_f, self.gamma, self.beta
         n = q.shape[-1]
         c = (1 - af) / (1 - am)                      # d a_{n+1} / d qdd_{n+1}
@@ -47,7 +51,10 @@ class GeneralizedAlpha:
         for it in range(1, max_iter + 1):
             q_new, qd_new, a_new = predict(qdd_new)
             R = residual(q_new, qd_new, qdd_new)
-            if it == 1:
+            if it == 1 and jacobians is not None:
+                A, B, C = jacobians(q_new, qd_new, qdd_new)
+                J = C + (h * g * c) * B + (h * h * b * c) * A
+            elif it == 1:
                 # Newton matrix once per step (modified Newton): within one step it changes
                 # little, and the converged answer does not depend on it
                 J = np.zeros(q.shape + (n,))
