@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import shutil
-import tempfile
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,

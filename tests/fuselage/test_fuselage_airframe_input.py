@@ -1,7 +1,6 @@
 """Bad airframe input: every error is an AirframeError naming the file and the
 table/entry (standards: one line, file + key + problem)."""
 import fuselage_paths  # noqa: F401  (source tree on sys.path)
-import math
 
 import pytest
 

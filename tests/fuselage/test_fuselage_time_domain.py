@@ -1,7 +1,6 @@
 """The periodic (harmonic-by-harmonic) answer equals the transient steady state
 (issue 2 section 3; issue 4 "Time domain")."""
 import numpy as np
-import pytest
 
 from fuselage_paths import AIRFRAMES
 from helicosim_fuselage import FuselageModel, load_airframe, parse_airframe

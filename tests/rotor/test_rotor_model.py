@@ -5,7 +5,6 @@ The FMU-level checks (modes, rollback, validation) are in test_rotor_fmu.py.
 import numpy as np
 import pytest
 
-from helicosim_rotor.blade.rigid import RigidBlade
 from helicosim_rotor.harmonics import coefficients, differentiation_matrix, evaluate, grid
 from helicosim_rotor.kinematics import HubMotion
 from helicosim_rotor.parameters import ParameterError, defaults

@@ -16,7 +16,6 @@ serialization, so a rollback replays bit for bit.
 from __future__ import annotations
 
 import copy
-import math
 import pickle
 import traceback
 
