@@ -20,9 +20,10 @@ which is what makes the convergence quadratic.
 
 Linear solves: small systems (n_t * ndof <= DENSE_LIMIT, e.g. rigid blades) are
 factorized densely. Large ones (finite-element blades) use GMRES on the collocation
-operator, preconditioned by its harmonic-balance form with the azimuthal variation
-of the coefficients kept up to 3/rev (block-banded in the harmonic index, sparse LU)
-or, failing that, by the azimuth-averaged operator. The Krylov tolerance is far below the Newton tolerance, so the convergence stays
+operator, preconditioned by the azimuth-averaged operator (block-diagonal per
+harmonic; enough in hover) or by its harmonic-balance form with the azimuthal
+variation of the coefficients kept up to 3/rev (block-banded in the harmonic index,
+sparse LU; needed in forward flight). The Krylov tolerance is far below the Newton tolerance, so the convergence stays
 quadratic.
 """
 from __future__ import annotations
@@ -209,9 +210,10 @@ class PeriodicProblem:
     def blade_solver(self, A, B, C, method: str = "auto"):
         """A function rhs -> J^{-1} rhs for one blade (dense LU or preconditioned GMRES).
 
-        GMRES tries the truncated harmonic-balance preconditioner first (it keeps the
-        azimuthal variation that forward flight brings), then the azimuth-averaged one;
-        if neither reaches the tolerance the step fails loudly.
+        GMRES tries the azimuth-averaged preconditioner briefly, then the truncated
+        harmonic-balance one (it keeps the azimuthal variation that forward flight
+        brings), remembering which worked; if neither reaches the tolerance the step
+        fails loudly.
         """
         size = self.nt * self.ndof
         if method == "dense" or (method == "auto" and size <= DENSE_LIMIT):
@@ -219,20 +221,28 @@ class PeriodicProblem:
             return lambda rhs: scipy.linalg.lu_solve(lu, rhs)
         import scipy.sparse.linalg as spla
         J = spla.LinearOperator((size, size), matvec=self.blade_operator(A, B, C), dtype=float)
-        makers = [self.harmonic_preconditioner, self.averaged_preconditioner]
+        # (preconditioner, GMRES restart, restarts): the averaged one is cheap to build and
+        # enough when the coefficients vary little around the azimuth (hover), so it gets
+        # a short trial; the harmonic one costs a sparse LU but handles forward flight.
+        # The last one that worked is tried first on the next solve.
+        makers = [(self.averaged_preconditioner, 60, 2), (self.harmonic_preconditioner, 100, 8)]
+        order = sorted(range(len(makers)), key=lambda i: i != getattr(self, "_preferred", 0))
         cache = {}
 
         def solve(rhs):
             if not np.any(rhs):
                 return np.zeros_like(rhs)
-            for i, make in enumerate(makers):
+            for i in order:
+                make, restart, restarts = makers[i]
                 if i not in cache:
                     cache[i] = spla.LinearOperator((size, size), matvec=make(A, B, C), dtype=float)
-                x, info = spla.gmres(J, rhs, M=cache[i], rtol=1e-11, atol=0.0, restart=100, maxiter=8)
+                x, info = spla.gmres(J, rhs, M=cache[i], rtol=1e-11, atol=0.0, restart=restart,
+                                     maxiter=restarts)
                 if info == 0:
+                    self._preferred = i
                     return x
             raise RuntimeError("GMRES did not converge on the linearized periodic system "
-                               "(neither the harmonic nor the averaged preconditioner)")
+                               "(neither the averaged nor the harmonic preconditioner)")
 
         return solve
 
