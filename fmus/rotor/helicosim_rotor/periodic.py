@@ -154,25 +154,6 @@ class PeriodicProblem:
 
         return precondition
 
-    def difference_preconditioner(self, A, B, C):
-        """J with second-order periodic central differences in time instead of the spectral
-        matrix: keeps the azimuthal variation of every block, block-banded, sparse LU."""
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
-        nt, n = self.nt, self.ndof
-        h = 2.0 * np.pi / (self.omega * nt)
-        eye_t = sp.identity(nt, format="csr")
-        shift_p = sp.csr_matrix(np.roll(np.eye(nt), 1, axis=1))      # (S v)_j = v_{j+1}
-        shift_m = shift_p.T
-        Dfd1 = (shift_p - shift_m) / (2 * h)
-        Dfd2 = (shift_p - 2 * eye_t + shift_m) / (h * h)
-        In = sp.identity(n, format="csr")
-        bd = lambda X: sp.block_diag(list(X), format="csr")
-        P = (bd(A) + bd(B) @ sp.kron(Dfd1, In, format="csr")
-             + bd(C) @ sp.kron(Dfd2, In, format="csr")).tocsc()
-        lu = spla.splu(P)
-        return lambda r: lu.solve(np.asarray(r, dtype=float))
-
     def harmonic_preconditioner(self, A, B, C, bandwidth: int = 3):
         """J in the harmonic (Fourier) basis, keeping the azimuthal variation of the blocks up
         to `bandwidth` per rev: J_kl = A^_(k-l) + B^_(k-l) (i Omega l) + C^_(k-l) (i Omega l)^2
