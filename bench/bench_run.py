@@ -61,7 +61,7 @@ def main(argv=None):
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs")
     print(f"{'scenario':10s} {'case':12s} {'wall':>7s} {'build':>7s} {'rotor':>7s} {'fuselage':>8s} "
           f"{'master':>7s} {'process':>7s} {'iter':>5s}   [s]")
-    for sc in [str(Path(s).resolve()) for s in a.scenarios]:  # cosim runs in a scratch folder
+    for sc in [Path(s).resolve() for s in a.scenarios]:  # cosim runs in a scratch folder
         with tempfile.TemporaryDirectory(prefix="helicosim-bench-") as tmp:
             work = Path(tmp)
             fmu_dir = work / "fmus"

@@ -239,6 +239,11 @@ SCHEMA: tuple[Key, ...] = (
         "rotor periodic Newton (quasi-linearization) tolerance", check=positive),
     Key("solver.newton_max_iterations", "integer", "", 25, "rotor periodic Newton iteration limit",
         check=at_least(1)),
+    Key("solver.newton_jacobian", "string", "", "reuse",
+        "rotor periodic Newton matrix. `reuse`: keep the last linearization for chord steps while "
+        "the residual falls 5x per iteration, also across coupling iterations (the converged answer "
+        "is the same); `fresh`: relinearize at every iteration (pure Newton, quadratic convergence)",
+        choices=("reuse", "fresh")),
 )
 
 KEYS: dict[str, Key] = {k.path: k for k in SCHEMA}

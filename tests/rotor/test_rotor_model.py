@@ -81,8 +81,9 @@ def test_aerodynamic_flap_damping_is_lock_number_over_8():
 def test_periodic_newton_converges_quadratically():
     # Quasi-linearization (eq. 31) with the exact linearization: e_{k+1} ~ C e_k^2.
     # Checked on forward flight, where reverse flow and the momentum inflow make the
-    # problem genuinely nonlinear.
-    m = RotorModel(params(FORWARD))
+    # problem genuinely nonlinear. solver.newton_jacobian = "fresh": a new linearization at
+    # every iterate (the default "reuse" takes chord steps once the residual falls fast).
+    m = RotorModel(params(FORWARD, {"solver.newton_jacobian": "fresh"}))
     sol = m.solve_periodic()
     e = sol.step_history
     assert sol.success and len(e) >= 3
@@ -175,8 +176,9 @@ def test_bad_parameters_name_the_parameter(key, value):
 
 def test_krylov_and_dense_linear_solves_agree(monkeypatch):
     # The matrix-free GMRES path (used for finite-element blades) must give the same
-    # Newton iterates as the dense LU path: same correction history to the Newton
-    # tolerance, same converged response to round-off.
+    # Newton iterates as the dense LU path, up to the inexact-Newton forcing (the Krylov
+    # tolerance is 1e-2 of the residual, capped at 1e-4: the early corrections agree to
+    # about that, the late ones closely) and the same converged response to round-off.
     import helicosim_rotor.rotor as rotor_module
     from helicosim_rotor import periodic
     out = {}
@@ -185,6 +187,7 @@ def test_krylov_and_dense_linear_solves_agree(monkeypatch):
                             lambda *a, _m=method, **k: periodic.solve_periodic(*a, linear_solver=_m, **k))
         out[method] = RotorModel(params(FORWARD)).solve_periodic()
     d, g = out["dense"], out["gmres"]
-    assert d.nit == g.nit
-    assert np.allclose(d.step_history[:-1], g.step_history[:-1], rtol=1e-6)
+    assert abs(d.nit - g.nit) <= 1
+    n = min(d.nit, g.nit) - 1
+    assert np.allclose(d.step_history[:n], g.step_history[:n], rtol=1e-2)
     assert np.max(np.abs(d.hub_samples - g.hub_samples)) < 1e-9 * d.thrust

@@ -220,7 +220,8 @@ class RotorSlave(Fmi2Slave):
         return state
 
     def _set_fmu_state(self, state):
-        state = copy.deepcopy(state)
+        # the model copies what it needs of its own state (set_state)
+        state = {k: (v if k == "model_state" else copy.deepcopy(v)) for k, v in state.items()}
         model_state = state["model_state"]
         for key, value in state.items():
             if isinstance(value, np.ndarray):

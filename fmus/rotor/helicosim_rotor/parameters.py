@@ -77,6 +77,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("solver.steps_per_rev", "Integer", 64, "", "azimuth steps per revolution (collocation and time marching)"),
     Param("solver.newton_tolerance", "Real", 1e-10, "", "periodic Newton: stop when the correction is below tol*(1+|q|)"),
     Param("solver.newton_max_iterations", "Integer", 25, "", "periodic Newton iteration limit"),
+    Param("solver.newton_jacobian", "String", "reuse", "",
+          "periodic Newton matrix: reuse (chord steps while the residual falls 5x per iteration, "
+          "also across coupling iterations) or fresh (relinearize every iteration)"),
 )
 
 BY_NAME = {p.name: p for p in PARAMETERS}
@@ -177,4 +180,7 @@ def validate(values: dict) -> dict:
     positive("solver.newton_tolerance")
     if v["solver.newton_max_iterations"] < 1:
         raise ParameterError("solver.newton_max_iterations", "must be >= 1")
+    if v["solver.newton_jacobian"] not in ("reuse", "fresh"):
+        raise ParameterError("solver.newton_jacobian",
+                             f"must be 'reuse' or 'fresh', got {v['solver.newton_jacobian']!r}")
     return v

@@ -28,6 +28,7 @@ quadratic.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -37,7 +38,19 @@ import scipy.linalg
 from .harmonics import differentiation_matrix
 
 CSTEP = 1e-30
-DENSE_LIMIT = 1500
+# blade systems up to DIRECT_LIMIT (n_t * ndof) are solved by dense LU; up to DENSE_LIMIT
+# the dense LU serves as GMRES preconditioner (an LU of 3000 costs about 1 s on one core;
+# kept, it makes the later chord steps a few Krylov iterations); beyond, the banded one
+DIRECT_LIMIT = 1500
+DENSE_LIMIT = 3000
+# coefficient harmonics kept in the banded harmonic-balance preconditioner
+BANDWIDTH = 3
+# a kept (stale) preconditioner is used while GMRES needs at most this many iterations
+# with it; beyond, a fresh one (one banded LU) is cheaper than the extra iterations
+STALE_GMRES_LIMIT = 12
+# chord steps (solve_periodic(chord=True)) continue while the scaled residual falls by at
+# least this factor per iteration; Newton's own rate near the solution is far faster
+CHORD_RATE = 0.05
 
 
 @dataclass
@@ -52,6 +65,8 @@ class PeriodicResult:
     nit: int
     step_history: list = field(default_factory=list)      # max |correction| per iteration
     residual_history: list = field(default_factory=list)  # max |scaled residual| before each correction
+    njev: int = 0                     # linearizations (Jacobian evaluations) taken
+    linearization: object = None      # the last Linearization (for chord steps of a later solve)
 
 
 class PeriodicProblem:
@@ -64,7 +79,8 @@ class PeriodicProblem:
 
     def __init__(self, nb: int, nt: int, ndof: int, omega: float,
                  blade_residual: Callable, momentum: Callable | None, thrust_scale: float,
-                 residual_scale: np.ndarray | float = 1.0, blade_jacobians: Callable | None = None):
+                 residual_scale: np.ndarray | float = 1.0, blade_jacobians: Callable | None = None,
+                 preconditioners: dict | None = None):
         self.nb, self.nt, self.ndof, self.omega = nb, nt, ndof, omega
         D = differentiation_matrix(nt)
         self.D1 = omega * D
@@ -74,6 +90,7 @@ class PeriodicProblem:
         self.thrust_scale = thrust_scale
         self.residual_scale = residual_scale
         self.blade_jacobians = blade_jacobians
+        self.preconditioners = {} if preconditioners is None else preconditioners
 
     def rates(self, q):
         qd = np.einsum("tu,bui->bti", self.D1, q)
@@ -138,92 +155,141 @@ class PeriodicProblem:
 
         return matvec
 
-    def averaged_preconditioner(self, A, B, C):
-        """J with azimuth-averaged blocks: block-diagonal per harmonic after an FFT."""
-        nt, n = self.nt, self.ndof
-        k = np.fft.fftfreq(nt, d=1.0 / nt)
-        if nt % 2 == 0:
-            k[nt // 2] = 0.0                 # as in differentiation_matrix
-        s = 1j * self.omega * k
-        P = A.mean(0)[None] + s[:, None, None] * B.mean(0)[None] + (s ** 2)[:, None, None] * C.mean(0)[None]
-        Pinv = np.linalg.inv(P)
-
-        def precondition(r):
-            R = np.fft.fft(np.asarray(r).reshape(nt, n), axis=0)
-            return np.real(np.fft.ifft(np.einsum("kij,kj->ki", Pinv, R), axis=0)).reshape(-1)
-
-        return precondition
-
-    def harmonic_preconditioner(self, A, B, C, bandwidth: int = 3):
-        """J in the harmonic (Fourier) basis, keeping the azimuthal variation of the blocks up
-        to `bandwidth` per rev: J_kl = A^_(k-l) + B^_(k-l) (i Omega l) + C^_(k-l) (i Omega l)^2
-        for cyclic |k - l| <= bandwidth (harmonic balance with the coefficient spectrum
-        truncated). Exact spectral derivatives, block-banded, sparse complex LU."""
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
-        nt, n = self.nt, self.ndof
+    def _harmonic_coefficients(self, A, B, C):
+        """s_k = i Omega k of the grid's Fourier modes and the blocks' Fourier coefficients
+        X^_d (X(psi_j) = sum_d X^_d exp(i d psi_j)): in this basis the collocation operator
+        is exactly J_kl = A^_(k-l) + B^_(k-l) s_l + C^_(k-l) s_l^2 (cyclic k - l)."""
+        nt = self.nt
         kk = np.fft.fftfreq(nt, d=1.0 / nt)
         if nt % 2 == 0:
-            kk[nt // 2] = 0.0
-        s = 1j * self.omega * kk
-        Ah, Bh, Ch = (np.fft.fft(X, axis=0) / nt for X in (A, B, C))
-        rows, cols, vals = [], [], []
-        ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-        m = min(bandwidth, nt // 2)
-        for k in range(nt):
-            for d in range(-m, m + 1):
-                l = (k - d) % nt
-                blk = Ah[d % nt] + Bh[d % nt] * s[l] + Ch[d % nt] * s[l] ** 2
-                rows.append(k * n + ii.ravel())
-                cols.append(l * n + jj.ravel())
-                vals.append(blk.ravel())
-        P = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(nt * n, nt * n))
-        lu = spla.splu(P)
+            kk[nt // 2] = 0.0                 # as in differentiation_matrix
+        return 1j * self.omega * kk, [np.fft.fft(X, axis=0) / nt for X in (A, B, C)]
 
-        def precondition(r):
-            R = np.fft.fft(np.asarray(r, dtype=float).reshape(nt, n), axis=0).reshape(-1)
-            Z = lu.solve(R.astype(complex)).reshape(nt, n)
-            return np.real(np.fft.ifft(Z, axis=0)).reshape(-1)
+    def averaged_preconditioner(self, A, B, C):
+        """J with the azimuth-averaged blocks J_kk = A^_0 + B^_0 s_k + C^_0 s_k^2: block
+        diagonal per harmonic (enough in hover, where the coefficients vary little)."""
+        s, (Ah, Bh, Ch) = self._harmonic_coefficients(A, B, C)
+        P = Ah[0][None] + s[:, None, None] * Bh[0][None] + (s ** 2)[:, None, None] * Ch[0][None]
+        return AveragedPreconditioner(np.linalg.inv(P))
 
-        return precondition
+    def banded_preconditioner(self, A, B, C, bandwidth: int = 2):
+        """J in the harmonic basis with the coefficients' azimuthal variation kept up to
+        `bandwidth` per rev: J_kl for cyclic |k - l| <= bandwidth (harmonic balance with
+        the coefficient spectrum truncated; exact spectral derivatives). Cyclic, because
+        on the collocation grid the highest harmonics +K and -K are neighbours (a 1/rev
+        coefficient times the K/rev response aliases to -K/rev); for the stiff axial DOFs,
+        whose high harmonics are not small, dropping those corners spoils the
+        preconditioner. With the harmonics interleaved (0, 1, -1, 2, -2, ...) every cyclic
+        neighbour pair within `bandwidth` lies within 2 bandwidth + 1 positions, so the
+        matrix is block banded and LAPACK's banded LU (zgbtrf) factorizes it in
+        O(n_t n^3 b^2), without the fill a general sparse LU suffers on the cyclic
+        pattern. Forward flight needs this: the azimuthal variation of the tangent
+        (axial-bending coupling through the flap slope, aerodynamic damping) is felt at
+        all harmonics, not only the low ones."""
+        from scipy.linalg import lapack
+        nt, n = self.nt, self.ndof
+        order = np.array([0] + [k % nt for j in range(1, nt // 2 + 1) for k in (j, -j)])
+        order = order[np.sort(np.unique(order, return_index=True)[1])]     # even nt: Nyquist once
+        s, (Ah, Bh, Ch) = self._harmonic_coefficients(A, B, C)
+        m = max(0, min(int(bandwidth), nt // 2))
+        w = min(2 * m + 1, nt - 1)                                      # block bandwidth
+        kl = ku = (w + 1) * n - 1
+        ab = np.zeros((2 * kl + ku + 1, nt * n), dtype=complex)
+        p_, r_ = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        for dl in range(-w, w + 1):
+            a = np.arange(max(0, -dl), min(nt, nt - dl))
+            k, l = order[a], order[a + dl]
+            d = (k - l) % nt
+            keep = np.minimum(d, nt - d) <= m
+            a, k, l, d = a[keep], k[keep], l[keep], d[keep]
+            if a.size == 0:
+                continue
+            blk = Ah[d] + Bh[d] * s[l][:, None, None] + Ch[d] * (s[l] ** 2)[:, None, None]
+            # LAPACK band storage: ab[kl + ku + i - j, j] = J[i, j]
+            rows = kl + ku - dl * n + p_ - r_
+            cols = (a + dl)[:, None, None] * n + r_[None]
+            ab[np.broadcast_to(rows, cols.shape), cols] = blk
+        lu, piv, info = lapack.zgbtrf(ab, kl, ku)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"banded harmonic preconditioner is singular (zgbtrf info {info})")
+        return BandedPreconditioner(lu, piv, kl, ku, order)
 
-    def blade_solver(self, A, B, C, method: str = "auto"):
-        """A function rhs -> J^{-1} rhs for one blade (dense LU or preconditioned GMRES).
+    def dense_factor(self, A, B, C):
+        """Dense LU of one blade's collocation Jacobian (picklable). Double precision: a
+        single-precision LU is not accurate enough as preconditioner for the stiff axial
+        DOFs (GMRES stalls near 1e-7)."""
+        return DenseLU(scipy.linalg.lu_factor(self.blade_jacobian(A, B, C), overwrite_a=True,
+                                              check_finite=False))
 
-        GMRES tries the azimuth-averaged preconditioner briefly, then the truncated
-        harmonic-balance one (it keeps the azimuthal variation that forward flight
-        brings), remembering which worked; if neither reaches the tolerance the step
-        fails loudly.
+    def blade_solver(self, A, B, C, method: str = "auto", key=None):
+        """A function (rhs, rtol) -> J^{-1} rhs for one blade.
+
+        Small systems (n_t ndof <= DIRECT_LIMIT, e.g. rigid blades, or method "dense") are
+        solved directly by dense LU. Larger ones use GMRES on the exact (matrix-free)
+        operator with one of three preconditioners: the azimuth-averaged operator (cheap,
+        enough in hover), tried briefly first; then the dense LU of the whole blade system
+        when n_t ndof <= DENSE_LIMIT, else the cyclic-banded harmonic-balance operator
+        (forward flight). The one that worked is tried first next time. A preconditioner
+        built from an earlier linearization of the same blade (`key`, kept in
+        `preconditioners` across Newton iterations and across periodic solves when the
+        caller shares the dict) is reused while GMRES stays fast with it: the operator is
+        always the current one, so staleness costs only Krylov iterations. If no
+        preconditioner reaches the tolerance the step fails loudly.
         """
         size = self.nt * self.ndof
-        if method == "dense" or (method == "auto" and size <= DENSE_LIMIT):
-            lu = scipy.linalg.lu_factor(self.blade_jacobian(A, B, C), check_finite=False)
-            return lambda rhs: scipy.linalg.lu_solve(lu, rhs)
+        if method == "dense" or (method == "auto" and size <= DIRECT_LIMIT):
+            lu = self.dense_factor(A, B, C)
+            return lambda rhs, rtol=0.0: lu(rhs)
         import scipy.sparse.linalg as spla
-        J = spla.LinearOperator((size, size), matvec=self.blade_operator(A, B, C), dtype=float)
-        # (preconditioner, GMRES restart, restarts): the averaged one is cheap to build and
-        # enough when the coefficients vary little around the azimuth (hover), so it gets
-        # a short trial; the harmonic one costs a sparse LU but handles forward flight.
-        # The last one that worked is tried first on the next solve.
-        makers = [(self.averaged_preconditioner, 60, 2), (self.harmonic_preconditioner, 100, 8)]
-        order = sorted(range(len(makers)), key=lambda i: i != getattr(self, "_preferred", 0))
-        cache = {}
+        matvec = self.blade_operator(A, B, C)
+        J = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
+        # (preconditioner, GMRES restart, restarts)
+        makers = [(lambda: self.averaged_preconditioner(A, B, C), 40, 1)]
+        if size <= DENSE_LIMIT:
+            makers.append((lambda: self.dense_factor(A, B, C), 60, 2))
+        else:
+            makers.append((lambda: self.banded_preconditioner(A, B, C, BANDWIDTH), 100, 4))
+        store = self.preconditioners
+        fresh = {}
 
-        def solve(rhs):
+        def attempt(M, restart, restarts, rhs, rtol, nrm):
+            count = [0]
+            M = spla.LinearOperator((size, size), matvec=M, dtype=float)
+            x, _ = spla.gmres(J, rhs, M=M, rtol=rtol, atol=0.0, restart=restart, maxiter=restarts,
+                              callback=lambda _r: count.__setitem__(0, count[0] + 1), callback_type="pr_norm")
+            # GMRES can stall just short of a tight tolerance at the round-off floor of
+            # the operator: judge by the true residual, not by info
+            return x, float(np.linalg.norm(matvec(x) - rhs)) / nrm, count[0]
+
+        def solve(rhs, rtol=1e-10):
             if not np.any(rhs):
                 return np.zeros_like(rhs)
-            for i in order:
+            nrm = float(np.linalg.norm(rhs))
+            best = np.inf
+            kept = store.get(key)
+            if kept is not None and kept[0] >= len(makers):
+                kept = None
+            preferred = kept[0] if kept is not None else getattr(self, "_preferred", 0)
+            for i in sorted(range(len(makers)), key=lambda i: i != preferred):
                 make, restart, restarts = makers[i]
-                if i not in cache:
-                    cache[i] = spla.LinearOperator((size, size), matvec=make(A, B, C), dtype=float)
-                x, info = spla.gmres(J, rhs, M=cache[i], rtol=1e-11, atol=0.0, restart=restart,
-                                     maxiter=restarts)
-                if info == 0:
+                if kept is not None and kept[0] == i and i not in fresh:
+                    x, achieved, its = attempt(kept[1], restart, restarts, rhs, rtol, nrm)
+                    print("  DBG kept pc", i, its, "%.1e" % achieved, file=open("/tmp/dbg.log", "a"))
+                    if achieved <= 10.0 * rtol and its <= STALE_GMRES_LIMIT:
+                        return x
+                    best = min(best, achieved)
+                if i not in fresh:
+                    fresh[i] = make()
+                x, achieved, its = attempt(fresh[i], restart, restarts, rhs, rtol, nrm)
+                print("  DBG fresh pc", i, its, "%.1e" % achieved, file=open("/tmp/dbg.log", "a"))
+                if achieved <= 10.0 * rtol:
                     self._preferred = i
+                    if key is not None:
+                        store[key] = (i, fresh[i])
                     return x
+                best = min(best, achieved)
             raise RuntimeError("GMRES did not converge on the linearized periodic system "
-                               "(neither the averaged nor the harmonic preconditioner)")
+                               f"(best relative residual {best:.2e}, wanted {rtol:.1e})")
 
         return solve
 
@@ -233,68 +299,175 @@ class PeriodicProblem:
         return row.reshape(-1)
 
 
+class DenseLU:
+    """r -> J^{-1} r by the dense LU factors (picklable, immutable once built)."""
+
+    def __init__(self, factors):
+        self.factors = factors
+
+    def __call__(self, r):
+        return scipy.linalg.lu_solve(self.factors, r, check_finite=False)
+
+
+class AveragedPreconditioner:
+    """r -> P_k^{-1} r_k per harmonic (picklable, immutable once built)."""
+
+    def __init__(self, Pinv):
+        self.Pinv = Pinv
+
+    def __call__(self, r):
+        nt, n = self.Pinv.shape[:2]
+        R = np.fft.fft(np.asarray(r, dtype=float).reshape(nt, n), axis=0)
+        return np.real(np.fft.ifft(np.einsum("kij,kj->ki", self.Pinv, R), axis=0)).reshape(-1)
+
+
+class BandedPreconditioner:
+    """r -> J_band^{-1} r with the banded LU of PeriodicProblem.banded_preconditioner
+    (picklable, immutable once built)."""
+
+    def __init__(self, lu, piv, kl, ku, order):
+        self.lu, self.piv, self.kl, self.ku, self.order = lu, piv, kl, ku, order
+
+    def __call__(self, r):
+        from scipy.linalg import lapack
+        nt = self.order.size
+        R = np.fft.fft(np.asarray(r, dtype=float).reshape(nt, -1), axis=0)
+        x, _ = lapack.zgbtrs(self.lu, self.kl, self.ku, R[self.order].reshape(-1), self.piv)
+        Z = np.empty_like(R)
+        Z[self.order] = x.reshape(R.shape)
+        return np.real(np.fft.ifft(Z, axis=0)).reshape(-1)
+
+
+class Linearization:
+    """The Newton matrix of eq. (31) at one iterate (all blades, bordered by lambda_0), kept
+    so that later iterations, and later solves with slightly different hub motion, can take
+    chord steps with it. Picklable: the per-blade linear solvers are rebuilt on demand."""
+
+    def __init__(self, problem: "PeriodicProblem", q, lam, linear_solver: str, rtol: float):
+        nb, nt, n = problem.nb, problem.nt, problem.ndof
+        (self.A, self.B, self.C), (a, b, c), dR_dlam, dT_dlam = problem.linearize(q, lam)
+        self.linear_solver = linear_solver
+        self.shape = (nb, nt, n)
+        self._solvers = {}
+        self.ys = self.rows = None
+        self.d = 0.0
+        if problem.momentum is not None and n:
+            # bordered system: the momentum row couples the blades through lambda_0
+            dg_dlam_direct = np.imag(problem.momentum(lam + 1j * CSTEP, 0.0)) / CSTEP
+            inv_scale = 1.0 / (nt * problem.thrust_scale) if problem.thrust_scale else 0.0
+            self.d = float(dg_dlam_direct - inv_scale * np.sum(dT_dlam))
+            self.rows = [-inv_scale * problem.thrust_row(a[k], b[k], c[k]) for k in range(nb)]
+            self.ys = [self.solver(problem, k)(dR_dlam[k].reshape(-1), rtol) for k in range(nb)]
+        elif problem.momentum is not None:
+            self.d = float(np.imag(problem.momentum(lam + 1j * CSTEP, 0.0)) / CSTEP)
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_solvers"] = {}
+        return state
+
+    def rebound(self) -> "Linearization":
+        """A copy (sharing the matrices and dense factors) whose iterative linear solvers
+        will be built for a new problem."""
+        other = copy.copy(self)
+        other._solvers = {}
+        return other
+
+    def solver(self, problem, k):
+        if k not in self._solvers:
+            self._solvers[k] = problem.blade_solver(self.A[k], self.B[k], self.C[k], self.linear_solver, key=k)
+        return self._solvers[k]
+
+    def correction(self, problem, R, g, rtol):
+        """(dq, dlambda0) from this matrix and the residual (R, g) of the current iterate."""
+        nb, nt, n = self.shape
+        dq = np.zeros((nb, nt, n))
+        if n == 0:
+            return dq, (-float(g) / self.d if g is not None else 0.0)
+        xs = [self.solver(problem, k)(-R[k].reshape(-1), rtol) for k in range(nb)]
+        dlam = 0.0
+        if g is not None:
+            row_x = sum(float(r @ x) for r, x in zip(self.rows, xs))
+            row_y = sum(float(r @ y) for r, y in zip(self.rows, self.ys))
+            dlam = (-float(g) - row_x) / (self.d - row_y)
+            xs = [x - y * dlam for x, y in zip(xs, self.ys)]
+        for k in range(nb):
+            dq[k] = xs[k].reshape(nt, n)
+        return dq, dlam
+
+
 def solve_periodic(problem: PeriodicProblem, q0: np.ndarray, lambda0: float, *,
-                   tol: float = 1e-10, max_iter: int = 25, linear_solver: str = "auto") -> PeriodicResult:
-    """Quasi-linearization of the periodic problem; linear_solver: auto, dense or gmres."""
+                   tol: float = 1e-10, max_iter: int = 25, linear_solver: str = "auto",
+                   chord: bool = False, linearization: Linearization | None = None) -> PeriodicResult:
+    """Quasi-linearization of the periodic problem; linear_solver: auto, dense or gmres.
+
+    chord=False (default): Newton's method, a fresh linearization at every iterate
+    (quadratic convergence). chord=True: an iterate keeps the last linearization (or the
+    `linearization` given, e.g. the converged one of a previous solve with slightly
+    different hub motion) while the scaled residual falls at least CHORD_RATE per
+    iteration, and relinearizes when it does not (after undoing a step that raised the
+    residual). The converged answer is the same, to the tolerance: only the path differs.
+    """
     nb, nt, n = problem.nb, problem.nt, problem.ndof
     iterate_lambda = problem.momentum is not None
     q = np.array(q0, dtype=float).reshape(nb, nt, n)
     lam = float(lambda0)
     steps, residuals = [], []
     scale = problem.residual_scale
-    for it in range(1, max_iter + 1):
+    lin = None
+    if chord and linearization is not None and linearization.shape == (nb, nt, n):
+        lin = linearization.rebound()       # the caller's object stays as it was
+    stale = lin is not None     # lin was taken at an earlier iterate (or in an earlier solve)
+    prev = None                 # (q, lam, res, chord step?) before the last correction
+    njev = 0
+    it = 0
+    while it < max_iter:
         R, thrust, g = problem.evaluate(q, lam)
         res = float(np.max(np.abs(R / scale))) if R.size else 0.0
         if iterate_lambda:
             res = max(res, abs(float(g)))
+        if chord and prev is not None and not (res <= CHORD_RATE * prev[2]):
+            if prev[3] and not (res <= prev[2]):
+                # a chord step made things worse: undo it and relinearize where we were
+                q, lam, res = prev[0], prev[1], prev[2]
+                steps.pop()
+                residuals.pop()
+                it -= 1
+                R, thrust, g = problem.evaluate(q, lam)
+            lin = None          # too slow for chord steps: Newton from here
         residuals.append(res)
+        it += 1
         if not np.isfinite(res):
-            return _result(problem, q, lam, False, "residual is not finite (the response diverged)", it, steps, residuals)
-        (A, B, C), (a, b, c), dR_dlam, dT_dlam = problem.linearize(q, lam)
-        dq = np.zeros_like(q)
-        dlam = 0.0
-        xs, ys = [], []
-        for k in range(nb):
-            if n == 0:
-                xs.append(np.zeros(0)); ys.append(np.zeros(0))
-                continue
-            solve = problem.blade_solver(A[k], B[k], C[k], linear_solver)
-            xs.append(solve(-R[k].reshape(-1)))
-            ys.append(solve(dR_dlam[k].reshape(-1)) if iterate_lambda else None)
-        if iterate_lambda:
-            # bordered system: the momentum row couples the blades through lambda_0
-            dg_dlam_direct = np.imag(problem.momentum(lam + 1j * CSTEP, 0.0)) / CSTEP
-            inv_scale = 1.0 / (nt * problem.thrust_scale) if problem.thrust_scale else 0.0
-            d = dg_dlam_direct - inv_scale * np.sum(dT_dlam)
-            row_x = row_y = 0.0
-            for k in range(nb):
-                if n == 0:
-                    continue
-                row = -inv_scale * problem.thrust_row(a[k], b[k], c[k])
-                row_x += row @ xs[k]
-                row_y += row @ ys[k]
-            dlam = (-float(g) - row_x) / (d - row_y)
-            for k in range(nb):
-                if n:
-                    dq[k] = (xs[k] - ys[k] * dlam).reshape(nt, n)
-        else:
-            for k in range(nb):
-                if n:
-                    dq[k] = xs[k].reshape(nt, n)
+            return _result(problem, q, lam, False, "residual is not finite (the response diverged)", it,
+                           steps, residuals, njev, lin)
+        # inexact Newton: a linear tolerance proportional to the residual keeps the
+        # convergence quadratic (Dembo, Eisenstat & Steihaug 1982) without solving the
+        # early, far-from-converged corrections to round-off
+        rtol = float(np.clip(1e-2 * res, 1e-10, 1e-4))
+        if lin is None or (stale and not chord):
+            lin = Linearization(problem, q, lam, linear_solver, rtol)
+            njev += 1
+            stale = False
+        dq, dlam = lin.correction(problem, R, g if iterate_lambda else None, rtol)
         step = max(float(np.max(np.abs(dq))) if dq.size else 0.0, abs(dlam))
         steps.append(step)
+        prev = (q, lam, res, stale)
         q = q + dq
         lam = lam + dlam
+        stale = True
         if not np.isfinite(step):
-            return _result(problem, q, lam, False, "Newton correction is not finite", it, steps, residuals)
+            return _result(problem, q, lam, False, "Newton correction is not finite", it, steps, residuals,
+                           njev, lin)
         if step <= tol * (1.0 + max(float(np.max(np.abs(q))) if q.size else 0.0, abs(lam))):
-            return _result(problem, q, lam, True, f"converged in {it} Newton iterations", it, steps, residuals)
+            return _result(problem, q, lam, True, f"converged in {it} Newton iterations", it, steps, residuals,
+                           njev, lin)
     return _result(problem, q, lam, False,
                    f"periodic Newton iteration did not converge in {max_iter} iterations "
-                   f"(last correction {steps[-1]:.3e})", max_iter, steps, residuals)
+                   f"(last correction {steps[-1]:.3e})", max_iter, steps, residuals, njev, lin)
 
 
-def _result(problem, q, lam, success, message, nit, steps, residuals):
+def _result(problem, q, lam, success, message, nit, steps, residuals, njev=0, lin=None):
     qd, qdd = problem.rates(q)
     return PeriodicResult(q=q, qd=qd, qdd=qdd, lambda0=lam, success=success, message=message,
-                          nit=nit, step_history=steps, residual_history=residuals)
+                          nit=nit, step_history=steps, residual_history=residuals, njev=njev,
+                          linearization=lin)

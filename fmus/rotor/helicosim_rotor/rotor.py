@@ -66,6 +66,7 @@ class PeriodicSolution:
     mu: float
     psi: np.ndarray          # collocation azimuths
     hub_samples: np.ndarray  # (n_t, 6) hub loads at the collocation azimuths
+    njev: int = 0            # linearizations taken (nit minus the chord steps)
 
 
 class RotorModel:
@@ -99,13 +100,18 @@ class RotorModel:
         steps = p["solver.steps_per_rev"]
         self.nt = self.nb * int(np.ceil(steps / self.nb))
         self._warm = None               # (q, lambda0) of the last periodic solution
+        self._preconditioners = {}      # kept GMRES preconditioners, per number of solved blades
+        self._linearization = {}        # last converged Linearization, per number of solved blades
+        self.use_blade_symmetry = True  # solve one blade when the hub motion allows (solve_periodic)
         self.transient = None
 
     # -- environment ------------------------------------------------------------------
-    def environment(self, t: np.ndarray, hub: HubMotion, lambda0) -> BladeEnvironment:
-        """Samples of shape (N_b,) + t.shape; hub arrays broadcast to t.shape + (3,)."""
+    def environment(self, t: np.ndarray, hub: HubMotion, lambda0, blades: int | None = None) -> BladeEnvironment:
+        """Samples of shape (n,) + t.shape for the first n = blades (default N_b) blades;
+        hub arrays broadcast to t.shape + (3,)."""
         t = np.asarray(t, dtype=float)
-        psi = self.omega * t[None, ...] + 2.0 * np.pi * np.arange(self.nb).reshape((-1,) + (1,) * t.ndim) / self.nb
+        nb = self.nb if blades is None else blades
+        psi = self.omega * t[None, ...] + 2.0 * np.pi * np.arange(nb).reshape((-1,) + (1,) * t.ndim) / self.nb
         hub_b = HubMotion(*(np.broadcast_to(np.asarray(getattr(hub, f)), t.shape + (3,))[None, ...]
                             for f in ("disp", "rot", "vel", "rot_rate", "acc", "rot_acc")))
         frame = frame_kinematics(psi, self.omega, hub_b)
@@ -136,19 +142,40 @@ class RotorModel:
         return {name: np.asarray(obs.get(name, np.zeros(shape)), dtype=float) for name in OBSERVABLES}
 
     # -- periodic ---------------------------------------------------------------------
+    def blade_symmetric(self, junction: np.ndarray) -> bool:
+        """True when every blade sees the same motion shifted by 1/N_b rev: the junction motion
+        has only the mean and multiples of N_b per rev (identical blades, fixed-frame hub)."""
+        if not self.use_blade_symmetry or self.nb == 1:
+            return self.nb == 1
+        N = (junction.shape[1] - 1) // 2
+        other = np.array([n % self.nb != 0 for n in range(1, N + 1)], dtype=bool)
+        return not (np.any(junction[:, 1:N + 1][:, other]) or np.any(junction[:, N + 1:][:, other]))
+
     def solve_periodic(self, junction: np.ndarray | None = None) -> PeriodicSolution:
-        """Periodic response to junction motion coefficients (6, 1 + 2 N) (None: hub still)."""
+        """Periodic response to junction motion coefficients (6, 1 + 2 N) (None: hub still).
+
+        When the junction motion carries only blade-passage harmonics (what the master's
+        default filter exchanges), blade k's response is blade 1's delayed by k/N_b rev,
+        q_k(t) = q_1(t + k T / N_b): only blade 1 is solved (thrust counted N_b times in
+        the inflow balance) and the others are its shifts on the grid (n_t is a multiple
+        of N_b, so the shift is exact). Otherwise all blades are solved together."""
         nt, nb, n = self.nt, self.nb, self.blade.ndof
         psi = harmonics.grid(nt)
         t = psi / self.omega
         if junction is None:
             junction = np.zeros((6, 1 + 2 * self.N))
-        hub = self.hub_from_coefficients(np.asarray(junction, dtype=float), psi)
+        junction = np.asarray(junction, dtype=float)
+        hub = self.hub_from_coefficients(junction, psi)
         env_real = self.environment(t, hub, 0.0)
+        sym = self.blade_symmetric(junction)
+        ns = 1 if sym else nb                  # blades actually solved
+        factor = float(nb // ns)               # thrust of the solved blade(s) counted for all
+        env_s = self.environment(t, hub, 0.0, blades=ns) if sym else env_real
 
         def blade_residual(q, qd, qdd, lambda0):
-            env_real.lambda0 = lambda0
-            return self.blade.residual(q, qd, qdd, env_real)
+            env_s.lambda0 = lambda0
+            R, thrust = self.blade.residual(q, qd, qdd, env_s)
+            return R, factor * thrust
 
         momentum = self.inflow.momentum_residual if self.inflow.iterated else None
         scale = getattr(self.blade, "residual_scale", None)
@@ -157,17 +184,30 @@ class RotorModel:
         jac = None
         if hasattr(self.blade, "jacobians"):
             def jac(q, qd, qdd, lambda0):
-                env_real.lambda0 = lambda0
-                return self.blade.jacobians(q, qd, qdd, env_real)
-        problem = PeriodicProblem(nb, nt, n, self.omega, blade_residual, momentum,
-                                  self.context.thrust_scale, scale, blade_jacobians=jac)
+                env_s.lambda0 = lambda0
+                blocks, tblocks, dR, dT = self.blade.jacobians(q, qd, qdd, env_s)
+                return blocks, [factor * b for b in tblocks], dR, factor * dT
+        problem = PeriodicProblem(ns, nt, n, self.omega, blade_residual, momentum,
+                                  self.context.thrust_scale, scale, blade_jacobians=jac,
+                                  preconditioners=self._preconditioners.setdefault(ns, {}))
         if self._warm is not None and self._warm[0].shape == (nb, nt, n):
-            q0, lam0 = self._warm
+            q0, lam0 = self._warm[0][:ns], self._warm[1]
         else:
-            q0 = self.blade.initial_guess(env_real)
+            q0 = self.blade.initial_guess(env_s)
             lam0 = self._initial_lambda()
+        reuse = self.p["solver.newton_jacobian"] == "reuse"
         res = solve_periodic(problem, q0, lam0, tol=self.p["solver.newton_tolerance"],
-                             max_iter=self.p["solver.newton_max_iterations"])
+                             max_iter=self.p["solver.newton_max_iterations"], chord=reuse,
+                             linearization=self._linearization.get(ns) if reuse else None)
+        if reuse and res.success:
+            # kept without its linear-solver closures (they hold this call's problem): plain
+            # data, no reference cycles through the model
+            self._linearization = {ns: res.linearization.rebound()}
+        if sym and nb > 1:
+            shift = nt // nb
+            res.q = np.stack([np.roll(res.q[0], -k * shift, axis=0) for k in range(nb)])
+            res.qd, res.qdd = (np.stack([np.roll(a[0], -k * shift, axis=0) for k in range(nb)])
+                               for a in (res.qd, res.qdd))
         if res.success:
             self._warm = (res.q.copy(), res.lambda0)
         env_real.lambda0 = res.lambda0
@@ -185,7 +225,8 @@ class RotorModel:
         return PeriodicSolution(
             success=res.success, message=res.message, nit=res.nit, step_history=res.step_history,
             hub_loads=hub_loads, blades=blades, thrust=float(np.sum(np.mean(np.real(thrust), axis=1))),
-            lambda_i=lam, lambda_total=self.inflow.mu_z + lam, mu=self.mu, psi=psi, hub_samples=hub_samples)
+            lambda_i=lam, lambda_total=self.inflow.mu_z + lam, mu=self.mu, psi=psi, hub_samples=hub_samples,
+            njev=res.njev)
 
     def _default_residual_scale(self):
         # a generalized force of the size of the centrifugal flap moment of 1 rad
@@ -284,12 +325,22 @@ class RotorModel:
 
     # -- state ------------------------------------------------------------------------
     def get_state(self):
-        return copy.deepcopy({"warm": self._warm, "transient": self.transient})
+        state = copy.deepcopy({"warm": self._warm, "transient": self.transient})
+        # the kept preconditioners steer the Krylov iterations, so they are part of the state
+        # (rollback then repeats a solve bit for bit); they are immutable once built, so a
+        # shallow copy of the dictionaries is a faithful snapshot
+        state["preconditioners"] = {k: dict(v) for k, v in self._preconditioners.items()}
+        state["linearization"] = dict(self._linearization)      # also immutable once built
+        return state
 
     def set_state(self, state):
-        state = copy.deepcopy(state)
+        state_in = state
+        kept = state.get("preconditioners", {})
+        state = copy.deepcopy({"warm": state["warm"], "transient": state["transient"]})
         self._warm = state["warm"]
         self.transient = state["transient"]
+        self._preconditioners = {k: dict(v) for k, v in kept.items()}
+        self._linearization = dict(state_in.get("linearization", {}))
 
 
 __all__ = ["RotorModel", "PeriodicSolution", "JUNCTION", "LOADS", "OBSERVABLES", "MAX_BLADES", "H_MAX"]

@@ -1,0 +1,152 @@
+"""The periodic solver on elastic blades (periodic.py, rotor.py): its linear-solver paths,
+the one-blade reduction, chord steps, quadratic convergence and determinism.
+
+Every check compares two different numerical paths to the same discrete periodic
+solution, so the expected agreement is the Newton tolerance (1e-10 relative on the
+correction), not the discretization error: the bounds below (1e-8 of the load or
+deflection scale) leave two orders of margin for the conditioning of the system.
+"""
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helicosim_rotor import periodic
+from helicosim_rotor.parameters import defaults
+from helicosim_rotor.rotor import RotorModel
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def scenario_params(name: str, **overrides) -> dict:
+    """Rotor FMU parameters of a shipped scenario (its [rotor], [flight], [solver] keys)."""
+    sc = tomllib.loads((REPO / "scenarios" / f"{name}.toml").read_text())
+    p = defaults()
+
+    def flat(d, pre):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                flat(v, pre + k + ".")
+            else:
+                p[pre + k] = ",".join(v) if isinstance(v, list) else v
+    for sec in ("rotor", "flight", "solver"):
+        flat(sc.get(sec, {}), sec + ".")
+    p.update({k.replace("__", "."): v for k, v in overrides.items()})
+    return p
+
+
+# AS350-class elastic blades in forward flight (mu ~ 0.24, reverse flow, soft lag), coarse
+# so that each solve takes about a second
+SMALL = {"rotor.blade.elements": 2, "solver.steps_per_rev": 24}
+# junction motion with blade-passage harmonics only (3/rev and 6/rev, mean), like the
+# master's filtered exchange: 1 mm / 1 mrad amplitudes (accelerations of g order)
+JUNCTION = np.zeros((6, 15))
+JUNCTION[:, 0] = [1e-3, -2e-3, 5e-3, 1e-3, 2e-3, 0.0]
+JUNCTION[:, 3], JUNCTION[:, 7 + 3] = [1e-3, 0.0, 2e-4, 0.0, 1e-3, 0.0], [0.0, 5e-4, 0.0, 1e-3, 0.0, 1e-4]
+JUNCTION[:, 6] = [1e-5, 0.0, 0.0, 0.0, 0.0, 2e-5]
+
+
+def hub_vector(sol):
+    return np.concatenate([np.r_[m, c, s] for m, c, s in sol.hub_loads.values()])
+
+
+def tip_vector(sol):
+    return np.concatenate([np.r_[m, c, s] for b in sol.blades for m, c, s in (b["tip_flap"], b["tip_lag"])])
+
+
+def agree(a, b, rel=1e-8):
+    scale = max(np.max(np.abs(tip_vector(a))), 1e-300)
+    assert np.max(np.abs(tip_vector(a) - tip_vector(b))) <= rel * scale
+    assert np.max(np.abs(hub_vector(a) - hub_vector(b))) <= rel * a.thrust
+
+
+def test_one_blade_reduction_equals_solving_all_blades():
+    # With blade-passage junction motion, solving blade 1 and shifting it by 1/N_b rev must give
+    # what solving all three blades together gives (the reduction is exact on the grid).
+    p = scenario_params("forward-elastic", **SMALL)
+    full = RotorModel(p)
+    full.use_blade_symmetry = False
+    a, b = RotorModel(p).solve_periodic(JUNCTION), full.solve_periodic(JUNCTION)
+    assert a.success and b.success
+    agree(a, b)
+    # and the reduction is not used when the motion breaks the blade symmetry (1/rev)
+    J1 = JUNCTION.copy()
+    J1[0, 1] = 1e-4
+    m = RotorModel(p)
+    assert m.blade_symmetric(JUNCTION) and not m.blade_symmetric(J1)
+
+
+@pytest.mark.parametrize("limits", [(0, 10**9), (0, 0)], ids=["dense-preconditioned", "banded"])
+def test_krylov_paths_agree_with_the_direct_solve(monkeypatch, limits):
+    # The GMRES paths used for large blade systems (dense LU or cyclic-banded harmonic-balance
+    # preconditioner) reach the same periodic solution as the direct dense solve.
+    p = scenario_params("forward-elastic", **SMALL)
+    direct = RotorModel(p).solve_periodic(JUNCTION)
+    monkeypatch.setattr(periodic, "DIRECT_LIMIT", limits[0])
+    monkeypatch.setattr(periodic, "DENSE_LIMIT", limits[1])
+    krylov = RotorModel(p).solve_periodic(JUNCTION)
+    assert direct.success and krylov.success
+    agree(direct, krylov)
+
+
+def test_banded_preconditioner_is_exact_for_azimuth_independent_coefficients():
+    # With constant blocks the harmonic-balance operator is block diagonal: the cyclic-banded
+    # preconditioner (and the averaged one) must then invert the collocation operator exactly.
+    rng = np.random.default_rng(1)
+    nt, n = 12, 5
+    pb = periodic.PeriodicProblem(1, nt, n, 40.0, None, None, 1.0)
+    A, B, C = (np.broadcast_to(rng.standard_normal((n, n)) + 5 * np.eye(n), (nt, n, n)) for _ in range(3))
+    J = pb.blade_jacobian(A, B, C)
+    v = rng.standard_normal(nt * n)
+    for M in (pb.banded_preconditioner(A, B, C, 2), pb.averaged_preconditioner(A, B, C)):
+        assert np.max(np.abs(M(J @ v) - v)) < 1e-10 * np.max(np.abs(v))
+    # with azimuthal variation up to 2/rev, bandwidth 2 is exact too (the cyclic corners included)
+    psi = 2 * np.pi * np.arange(nt) / nt
+    A2 = A + np.einsum("t,ij->tij", np.cos(2 * psi), rng.standard_normal((n, n)))
+    B2 = B + np.einsum("t,ij->tij", np.sin(psi), rng.standard_normal((n, n)))
+    J2 = pb.blade_jacobian(A2, B2, C)
+    M = pb.banded_preconditioner(A2, B2, C, 2)
+    assert np.max(np.abs(M(J2 @ v) - v)) < 1e-9 * np.max(np.abs(v))
+
+
+def test_chord_steps_reach_the_newton_answer():
+    # solver.newton_jacobian = "reuse" (chord steps, a linearization kept across solves) and
+    # "fresh" (Newton) converge to the same periodic solution, also on a warm re-solve with
+    # changed hub motion; the reuse path takes fewer linearizations there.
+    p = scenario_params("forward-elastic", **SMALL)
+    fresh = RotorModel(dict(p, **{"solver.newton_jacobian": "fresh"}))
+    reuse = RotorModel(dict(p, **{"solver.newton_jacobian": "reuse"}))
+    for J in (np.zeros_like(JUNCTION), JUNCTION):
+        a, b = fresh.solve_periodic(J), reuse.solve_periodic(J)
+        assert a.success and b.success
+        agree(a, b)
+    assert b.njev < a.njev
+
+
+def test_elastic_periodic_newton_converges_quadratically():
+    # Quasi-linearization (eq. 31) with the exact element linearization on the elastic blade in
+    # forward flight: log(e_{k+1}/e_k) / log(e_k/e_{k-1}) -> 2 (1 would be linear), once in the
+    # asymptotic range (corrections below 1e-3: the root angles are ~0.1 rad, the tip
+    # deflections ~0.1 m; the first steps, 0.18 to 2e-3, still move the lag and the inflow).
+    p = scenario_params("forward-elastic", **SMALL, solver__newton_jacobian="fresh")
+    sol = RotorModel(p).solve_periodic()
+    e = sol.step_history
+    assert sol.success and sol.njev == sol.nit
+    orders = [np.log(e[k + 1] / e[k]) / np.log(e[k] / e[k - 1]) for k in range(1, len(e) - 1)
+              if e[k + 1] > 1e-13 and e[k] < 1e-3]
+    assert orders and min(orders) > 1.7, (e, orders)
+
+
+def test_state_restore_repeats_a_solve_bit_for_bit():
+    # FMU rollback: the kept linearization and preconditioners are part of the state, so a
+    # solve after set_state repeats the first one exactly (not only to the tolerance).
+    p = scenario_params("forward-elastic", **SMALL)
+    m = RotorModel(p)
+    m.solve_periodic()
+    state = m.get_state()
+    a = m.solve_periodic(JUNCTION)
+    m.solve_periodic(2 * JUNCTION)          # moves the warm start and the kept linearization
+    m.set_state(state)
+    b = m.solve_periodic(JUNCTION)
+    assert np.array_equal(hub_vector(a), hub_vector(b)) and np.array_equal(tip_vector(a), tip_vector(b))
