@@ -90,11 +90,12 @@ def test_coupled_hub_loads_filter_to_blade_passage_harmonics(workdir, blades):
     # Identical blades: the hub loads on the airframe contain only multiples of N_b per rev,
     # also when the airframe moves; every other harmonic below 1e-8 of the thrust.
     # Run WITHOUT the master's blade-passage projection (coupling.filter = "none"), so this
-    # checks the physics, not the filter. The coupled map amplifies round-off in the
+    # checks the physics, not the filter (rigid blades: the filter is the master's, the check
+    # does not need the elastic blade's cost on 3-4 separately solved blades). The coupled map amplifies round-off in the
     # non-N_b harmonics, so the coupling tolerance is tightened to 1e-8 (at the default
     # 1e-6 they reach ~2e-8 of the thrust after 20 iterations).
     N = 2 * blades + 1
-    proc = cosim(workdir, "run", SCENARIOS / "hover.toml", "--set", f"rotor.blades={blades}",
+    proc = cosim(workdir, "run", SCENARIOS / "hover-rigid.toml", "--set", f"rotor.blades={blades}",
                  "--set", f"solver.harmonics={N}", "--set", "coupling.filter=none",
                  "--set", "coupling.tolerance=1e-8", "--set", "coupling.max_iterations=80",
                  "--summary", f"filter{blades}.json")
@@ -115,7 +116,7 @@ def test_blade_passage_filter_does_not_change_the_answer(workdir):
     # without it agree to the coupling tolerance (1e-8 here) times the load scale.
     runs = {}
     for flt in ("blade-passage", "none"):
-        proc = cosim(workdir, "run", SCENARIOS / "hover.toml", "--set", f"coupling.filter={flt}",
+        proc = cosim(workdir, "run", SCENARIOS / "hover-rigid.toml", "--set", f"coupling.filter={flt}",
                      "--set", "coupling.tolerance=1e-8", "--set", "coupling.max_iterations=80",
                      "--summary", f"flt-{flt}.json")
         assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -127,14 +128,12 @@ def test_blade_passage_filter_does_not_change_the_answer(workdir):
     assert runs["blade-passage"]["iterations"] < runs["none"]["iterations"]
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("scenario", ["hover-elastic", "forward-elastic"])
+@pytest.mark.parametrize("scenario", ["hover-shaft-only", "forward-shaft-only"])
 def test_elastic_blades_run_coupled_with_the_shaft_only_airframe(workdir, scenario):
-    # Issue 3 end to end: the finite-element blades (6 elements, soft in-plane root) coupled
+    # Issue 3 end to end: the finite-element blades (8 elements, soft in-plane root) coupled
     # with the shaft-only airframe converge; the blade outputs of the contract are present.
-    # Slow (about 1 min for hover, several for forward flight): `pytest -m slow`.
     proc = cosim(workdir, "run", SCENARIOS / f"{scenario}.toml", "--summary", f"{scenario}.json",
-                 timeout=3600)
+                 timeout=1800)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     s = json.loads((workdir / f"{scenario}.json").read_text())
     assert s["converged"] is True and s["thrust"] > 1.5e4

@@ -241,7 +241,7 @@ SCHEMA: tuple[Key, ...] = (
         check=at_least(1)),
     Key("solver.newton_jacobian", "string", "", "reuse",
         "rotor periodic Newton matrix. `reuse`: keep the last linearization for chord steps while "
-        "the residual falls 5x per iteration, also across coupling iterations (the converged answer "
+        "each cuts the residual below 0.3 of the last, also across coupling iterations (the converged answer "
         "is the same); `fresh`: relinearize at every iteration (pure Newton, quadratic convergence)",
         choices=("reuse", "fresh")),
 )

@@ -64,7 +64,7 @@ def agree(a, b, rel=1e-8):
 def test_one_blade_reduction_equals_solving_all_blades():
     # With blade-passage junction motion, solving blade 1 and shifting it by 1/N_b rev must give
     # what solving all three blades together gives (the reduction is exact on the grid).
-    p = scenario_params("forward-elastic", **SMALL)
+    p = scenario_params("forward", **SMALL)
     full = RotorModel(p)
     full.use_blade_symmetry = False
     a, b = RotorModel(p).solve_periodic(JUNCTION), full.solve_periodic(JUNCTION)
@@ -81,7 +81,7 @@ def test_one_blade_reduction_equals_solving_all_blades():
 def test_krylov_paths_agree_with_the_direct_solve(monkeypatch, limits):
     # The GMRES paths used for large blade systems (dense LU or cyclic-banded harmonic-balance
     # preconditioner) reach the same periodic solution as the direct dense solve.
-    p = scenario_params("forward-elastic", **SMALL)
+    p = scenario_params("forward", **SMALL)
     direct = RotorModel(p).solve_periodic(JUNCTION)
     monkeypatch.setattr(periodic, "DIRECT_LIMIT", limits[0])
     monkeypatch.setattr(periodic, "DENSE_LIMIT", limits[1])
@@ -114,7 +114,7 @@ def test_chord_steps_reach_the_newton_answer():
     # solver.newton_jacobian = "reuse" (chord steps, a linearization kept across solves) and
     # "fresh" (Newton) converge to the same periodic solution, also on a warm re-solve with
     # changed hub motion; the reuse path takes fewer linearizations there.
-    p = scenario_params("forward-elastic", **SMALL)
+    p = scenario_params("forward", **SMALL)
     fresh = RotorModel(dict(p, **{"solver.newton_jacobian": "fresh"}))
     reuse = RotorModel(dict(p, **{"solver.newton_jacobian": "reuse"}))
     for J in (np.zeros_like(JUNCTION), JUNCTION):
@@ -129,7 +129,7 @@ def test_elastic_periodic_newton_converges_quadratically():
     # forward flight: log(e_{k+1}/e_k) / log(e_k/e_{k-1}) -> 2 (1 would be linear), once in the
     # asymptotic range (corrections below 1e-3: the root angles are ~0.1 rad, the tip
     # deflections ~0.1 m; the first steps, 0.18 to 2e-3, still move the lag and the inflow).
-    p = scenario_params("forward-elastic", **SMALL, solver__newton_jacobian="fresh")
+    p = scenario_params("forward", **SMALL, solver__newton_jacobian="fresh")
     sol = RotorModel(p).solve_periodic()
     e = sol.step_history
     assert sol.success and sol.njev == sol.nit
@@ -141,7 +141,7 @@ def test_elastic_periodic_newton_converges_quadratically():
 def test_state_restore_repeats_a_solve_bit_for_bit():
     # FMU rollback: the kept linearization and preconditioners are part of the state, so a
     # solve after set_state repeats the first one exactly (not only to the tolerance).
-    p = scenario_params("forward-elastic", **SMALL)
+    p = scenario_params("forward", **SMALL)
     m = RotorModel(p)
     m.solve_periodic()
     state = m.get_state()

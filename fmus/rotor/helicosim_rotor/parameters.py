@@ -78,7 +78,7 @@ PARAMETERS: tuple[Param, ...] = (
     Param("solver.newton_tolerance", "Real", 1e-10, "", "periodic Newton: stop when the correction is below tol*(1+|q|)"),
     Param("solver.newton_max_iterations", "Integer", 25, "", "periodic Newton iteration limit"),
     Param("solver.newton_jacobian", "String", "reuse", "",
-          "periodic Newton matrix: reuse (chord steps while the residual falls 5x per iteration, "
+          "periodic Newton matrix: reuse (chord steps while each cuts the residual below 0.3 of the last, "
           "also across coupling iterations) or fresh (relinearize every iteration)"),
 )
 

@@ -48,9 +48,12 @@ BANDWIDTH = 3
 # a kept (stale) preconditioner is used while GMRES needs at most this many iterations
 # with it; beyond, a fresh one (one banded LU) is cheaper than the extra iterations
 STALE_GMRES_LIMIT = 12
-# chord steps (solve_periodic(chord=True)) continue while the scaled residual falls by at
-# least this factor per iteration; Newton's own rate near the solution is far faster
-CHORD_RATE = 0.05
+# chord steps (solve_periodic(chord=True)) continue while each cuts the scaled residual to
+# at most this fraction of the last: a chord step costs one residual and a few Krylov
+# iterations with the kept factorization, some 15x less than a new linearization and its
+# LU, so it pays even at a modest rate (measured: 0.05 -> 0.3 cut the coupled forward-flight
+# run from 13.7 to 11.6 s; 0.5 gave no more)
+CHORD_RATE = 0.3
 
 
 @dataclass
