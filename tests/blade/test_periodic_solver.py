@@ -150,3 +150,58 @@ def test_state_restore_repeats_a_solve_bit_for_bit():
     m.set_state(state)
     b = m.solve_periodic(JUNCTION)
     assert np.array_equal(hub_vector(a), hub_vector(b)) and np.array_equal(tip_vector(a), tip_vector(b))
+
+
+def test_periodic_response_converges_with_the_mesh():
+    # Mesh refinement of the periodic response (hover, still hub): successive differences of the
+    # tip flap deflection (mean and 1/rev) for 4, 8, 16 elements fall at a rate p with
+    # d(4,8)/d(8,16) = 2^p. The cubic Hermite bending field gives displacements at O(h^4) for
+    # smooth loads; the aerodynamic loads start at the root cutout (1.069 m), inside an element,
+    # and that kink limits the rate: measured 3.20 (mean) and 3.27 (1/rev) here, and 2.2-2.4 on the
+    # pre-asymptotic 2-4-8 sequence. Required: p > 2.7, well above the first order a
+    # consistent-but-wrong element would show.
+    vals = []
+    for n in (4, 8, 16):
+        sol = RotorModel(scenario_params("hover", **{"rotor__blade__elements": n,
+                                                     "solver__steps_per_rev": 18})).solve_periodic()
+        m, c, s = sol.blades[0]["tip_flap"]
+        vals.append(np.array([m, np.hypot(c[0], s[0])]))
+    d1, d2 = np.abs(vals[0] - vals[1]), np.abs(vals[1] - vals[2])
+    rate = np.log2(d1 / d2)
+    assert np.all(rate > 2.7), (vals, rate)
+
+
+def test_transient_march_stays_on_the_periodic_orbit():
+    # Started on the periodic solution (state at psi = 0), generalized-alpha time marching must
+    # follow it, with a time-discretization error of second order: over one revolution of forward
+    # flight (fixed inflow, so both solve the same equations) the tip flap and lag deflections
+    # and the root lag differ from the periodic ones by e(h) ~ h^2 (required ratio for h/2 > 3,
+    # 4 in the limit; measured 6.8e-3 -> 1.9e-3 of the response's peak-to-peak variation, 3.6),
+    # and by less than 2 % of that variation at 96 steps/rev.
+    from helicosim_rotor import harmonics
+    from helicosim_rotor.kinematics import HubMotion
+    fixed = {"flight__inflow__model": "fixed", "flight__inflow__ratio": 0.02}
+    p = scenario_params("forward", **SMALL, **fixed, solver__steps_per_rev=48)
+    per = RotorModel(p)
+    sol = per.solve_periodic()
+    q, lam = per._warm
+    nt = per.nt
+    D = harmonics.differentiation_matrix(nt) * per.omega
+    qd, qdd = np.einsum("tu,bui->bti", D, q), np.einsum("tu,bui->bti", D @ D, q)
+    obs = ("tip_flap", "tip_lag", "lag")
+    ref = {o: harmonics.evaluate(*sol.blades[0][o], harmonics.grid(nt), 0) for o in obs}
+    errs = []
+    for steps in (48, 96):
+        m = RotorModel(dict(p, **{"solver.steps_per_rev": steps}))
+        m.transient = {"t": 0.0, "q": q[:, 0].copy(), "qd": qd[:, 0].copy(), "qdd": qdd[:, 0].copy(),
+                       "a": qdd[:, 0].copy(), "lambda0": lam, "rho_inf": 0.9}
+        hub, h = HubMotion.still(), 2 * np.pi / (per.omega * steps)
+        err = 0.0
+        for k in range(steps):
+            m.step_transient(k * h, h, hub)
+            if (k + 1) % (steps // nt) == 0:
+                j = ((k + 1) // (steps // nt)) % nt
+                out = m.transient_outputs(hub)["observables"]
+                err = max(err, max(abs(out[o][0] - ref[o][j]) / np.ptp(ref[o]) for o in obs))
+        errs.append(err)
+    assert errs[1] < 0.02 and errs[0] / errs[1] > 3.0, errs
