@@ -40,3 +40,39 @@ def test_modes_bad_input(capsys):
     assert main(dict(TABLE1, **{"rotor.root.locked": ["flap", "twist"]}), [0.0], None, None) == 2
     assert main(dict(TABLE1, **{"rotor.root.lag_hinge_offset": -0.1, "rotor.root.hinge_offset": 0.0}),
                 [0.0], None, None) == 2
+
+
+def test_shipped_scenario_blade_meets_its_frequency_targets(tmp_path):
+    # `cosim modes scenarios/hover.toml` (issue 3, item 10): the AS350-class elastic blade's
+    # rotating frequencies fall in the bands the README takes from the literature for
+    # soft-in-plane Starflex-class rotors (first lag 0.6-0.7/rev, first flap 1.03-1.05/rev,
+    # second flap 2.6-2.8/rev, first torsion 4-5/rev) and no mode within 5 % of 3/rev or 6/rev.
+    import subprocess
+    import sys
+    from pathlib import Path
+    repo = Path(__file__).resolve().parents[2]
+    out = tmp_path / "modes.json"
+    proc = subprocess.run([sys.executable, "-m", "helicosim.cli", "modes", str(repo / "scenarios" / "hover.toml"),
+                           "--summary", str(out)], capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    modes = json.loads(out.read_text())["modes"][0]
+    per_rev = {t: [m["per_rev"] for m in modes if m["type"] == t] for t in ("flap", "lag", "torsion")}
+    assert 0.6 <= per_rev["lag"][0] <= 0.7
+    assert 1.03 <= per_rev["flap"][0] <= 1.05 and 2.6 <= per_rev["flap"][1] <= 2.8
+    assert 4.0 <= per_rev["torsion"][0] <= 5.0
+    assert all(abs(m["per_rev"] - k) > 0.05 * k for m in modes for k in (3, 6))
+
+
+def test_campbell_lines_follow_mode_shapes_through_a_crossing():
+    # Two modes whose frequencies cross between two speeds: the frequency order swaps, the
+    # shapes do not; each Campbell line must stay with its shape (MAC tracking), and a third,
+    # well-separated mode keeps its own line.
+    from types import SimpleNamespace
+    from helicosim_rotor.cli_modes import track_modes
+    e = np.eye(3)
+    r0 = SimpleNamespace(frequencies=np.array([10.0, 12.0, 30.0]), types=["flap", "lag", "flap"],
+                         shapes=np.stack([e[0], e[1] + 0.1 * e[2], e[2]], 1).astype(complex))
+    r1 = SimpleNamespace(frequencies=np.array([11.0, 13.0, 31.0]), types=["lag", "flap", "flap"],
+                         shapes=np.stack([e[1], e[0] + 0.05 * e[1], e[2]], 1).astype(complex))
+    lines = track_modes([r0, r1])
+    assert lines.tolist() == [[0, 1, 2], [1, 0, 2]]

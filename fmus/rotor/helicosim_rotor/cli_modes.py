@@ -54,6 +54,25 @@ def print_table(results, file=None):
             print(f"  {i:>4}  {t:<8} {f:12.4f} {f / (2 * np.pi):10.4f} {pr}", file=file)
 
 
+def track_modes(results) -> np.ndarray:
+    """Campbell lines: index (n_speeds, n_modes) of the mode each line passes through at each
+    speed. Consecutive speeds are matched by the modal assurance criterion
+    MAC_ij = |phi_i^H phi_j|^2 / (|phi_i|^2 |phi_j|^2) (an optimal one-to-one assignment), so a
+    line follows its mode shape through crossings and veerings instead of the frequency order."""
+    from scipy.optimize import linear_sum_assignment
+    n = min(len(r.frequencies) for r in results)
+    lines = np.zeros((len(results), n), dtype=int)
+    lines[0] = np.arange(n)
+    for k in range(1, len(results)):
+        a, b = results[k - 1].shapes[:, :n], results[k].shapes[:, :n]
+        mac = np.abs(a.conj().T @ b) ** 2 / np.outer(np.sum(np.abs(a) ** 2, 0), np.sum(np.abs(b) ** 2, 0))
+        rows, cols = linear_sum_assignment(-mac)
+        step = np.empty(n, dtype=int)
+        step[rows] = cols                      # mode i at speed k-1 continues as mode step[i]
+        lines[k] = step[lines[k - 1]]
+    return lines
+
+
 def draw_campbell(results, path, operating_omega=None, max_rev=None):
     import matplotlib
     matplotlib.use("Agg")
@@ -61,15 +80,15 @@ def draw_campbell(results, path, operating_omega=None, max_rev=None):
 
     om = np.array([r.Omega for r in results])
     fig, ax = plt.subplots(figsize=(7, 5))
-    # connect the k-th mode of each type across speeds
-    for kind, color in COLORS.items():
-        per = [[f for f, t in zip(r.frequencies, r.types) if t == kind] for r in results]
-        nk = max((len(p) for p in per), default=0)
-        for k in range(nk):
-            pts = [(o, p[k]) for o, p in zip(om, per) if len(p) > k]
-            if pts:
-                x, y = zip(*pts)
-                ax.plot(x, y, "o-", color=color, ms=3, lw=1.2, label=kind if k == 0 else None)
+    # one line per mode, followed through the speeds by its shape (track_modes), coloured by
+    # its type at the highest speed
+    lines = track_modes(results)
+    seen = set()
+    for j in range(lines.shape[1]):
+        y = [results[k].frequencies[lines[k, j]] for k in range(len(results))]
+        kind = results[-1].types[lines[-1, j]]
+        ax.plot(om, y, "o-", color=COLORS.get(kind, "k"), ms=3, lw=1.2, label=None if kind in seen else kind)
+        seen.add(kind)
     fmax = max(float(np.max(r.frequencies)) for r in results) if results else 1.0
     omax = float(om.max()) if om.size else 1.0
     nrev = max_rev or int(min(12, np.ceil(fmax / max(omax, 1e-9))))
