@@ -6,7 +6,7 @@ as350-class airframe and on its stiffened variant, and prints the amplitude of t
 3/rev hub loads and their change relative to rigid-hub and shaft-only. Prints
 figures; asserts nothing.
 
-    python bench/study_airframes.py [--fmu-dir DIR]
+    python bench/study_airframes.py [--fmu-dir DIR] [--blade elastic|rigid]
 """
 from __future__ import annotations
 
@@ -20,10 +20,13 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-CASES = [("rigid-hub", "{s}.toml", ["--set", "configuration=rigid-hub"]),
-         ("shaft-only", "{s}-shaft-only.toml", []),
-         ("as350-class", "{s}.toml", []),
-         ("as350-class-stiff", "{s}-stiff.toml", [])]
+AIRFRAMES = REPO / "fmus" / "fuselage" / "airframes"
+# (label, airframe file, extra cosim arguments); the scenario is scenarios/{flight}.toml
+# (elastic blades) or scenarios/{flight}-rigid.toml (--blade rigid) with its airframe set
+CASES = [("rigid-hub", "as350-class", ["--set", "configuration=rigid-hub"]),
+         ("shaft-only", "shaft-only", []),
+         ("as350-class", "as350-class", []),
+         ("as350-class-stiff", "as350-class-stiff", [])]
 LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
 
@@ -45,14 +48,18 @@ def amplitude(summary: dict, name: str, n: int) -> float:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmu-dir", default=None)
+    ap.add_argument("--blade", choices=("elastic", "rigid"), default="elastic",
+                    help="the shipped (elastic) scenarios or their -rigid variants")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         fmu_dir = Path(args.fmu_dir) if args.fmu_dir else tmp / "fmus"
         for s in ("hover", "forward"):
             res = {}
-            for label, pattern, extra in CASES:
-                summary = run(REPO / "scenarios" / pattern.format(s=s), extra, tmp, fmu_dir)
+            for label, frame, extra in CASES:
+                base = REPO / "scenarios" / (f"{s}.toml" if args.blade == "elastic" else f"{s}-rigid.toml")
+                extra = ["--set", f"fuselage.airframe={AIRFRAMES / (frame + '.toml')}", *extra]
+                summary = run(base, extra, tmp, fmu_dir)
                 nb = 3
                 res[label] = {L: amplitude(summary, L, nb) for L in LOADS}
                 res[label]["iterations"] = summary["iterations"]

@@ -138,23 +138,26 @@ class PeriodicProblem:
         return blocks, tblocks, dR_dlam, dT_dlam
 
     def blade_jacobian(self, A, B, C):
-        """Dense Jacobian of one blade's collocation residual, ordered (instant, dof)."""
+        """Dense Jacobian of one blade's collocation residual, ordered (instant, dof):
+        J[t, i, u, j] = A_t[i, j] delta_tu + B_t[i, j] D1[t, u] + C_t[i, j] D2[t, u]."""
         nt, n = self.nt, self.ndof
-        eye = np.eye(nt)
-        J = (np.einsum("tij,tu->tiuj", A, eye) + np.einsum("tij,tu->tiuj", B, self.D1)
-             + np.einsum("tij,tu->tiuj", C, self.D2))
+        J = B[:, :, None, :] * self.D1[:, None, :, None] + C[:, :, None, :] * self.D2[:, None, :, None]
+        t = np.arange(nt)
+        J[t, :, t, :] += A
         return J.reshape(nt * n, nt * n)
 
     def blade_operator(self, A, B, C):
-        """Matrix-free J v for one blade."""
+        """Matrix-free J v for one blade: one batched product of [A_t B_t C_t] with
+        [v_t, (D1 v)_t, (D2 v)_t] per instant."""
         nt, n = self.nt, self.ndof
-        D1, D2 = self.D1, self.D2
+        W = np.concatenate([A, B, C], axis=2)                      # (nt, n, 3n)
+        D12 = np.concatenate([self.D1, self.D2], axis=0)           # (2 nt, nt)
 
         def matvec(v):
             v = np.asarray(v).reshape(nt, n)
-            out = (np.einsum("tij,tj->ti", A, v) + np.einsum("tij,tj->ti", B, D1 @ v)
-                   + np.einsum("tij,tj->ti", C, D2 @ v))
-            return out.reshape(-1)
+            d = (D12 @ v).reshape(2, nt, n)
+            x = np.concatenate([v, d[0], d[1]], axis=1)             # (nt, 3n)
+            return np.matmul(W, x[:, :, None])[:, :, 0].reshape(-1)
 
         return matvec
 
