@@ -24,31 +24,21 @@ import subprocess
 import sys
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from helicosim_rotor.parameters import defaults
+from helicosim.scenario import load_scenario, rotor_parameters
 from helicosim_rotor.rotor import RotorModel
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def scenario_params(name: str) -> dict:
-    """Rotor FMU parameters of a shipped scenario (its [rotor], [flight], [solver] keys)."""
-    sc = tomllib.loads((REPO / "scenarios" / f"{name}.toml").read_text())
-    p = defaults()
-
-    def flat(d, pre):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                flat(v, pre + k + ".")
-            else:
-                p[pre + k] = ",".join(v) if isinstance(v, list) else v
-    for sec in ("rotor", "flight", "solver"):
-        flat(sc.get(sec, {}), sec + ".")
-    return p
+    """Rotor FMU parameters of a shipped scenario, as the master passes them."""
+    # unset keys (None) are not passed: the FMU keeps its own "not given" default
+    return {k: v for k, v in rotor_parameters(load_scenario(REPO / "scenarios" / f"{name}.toml")).items()
+            if v is not None}
 
 
 def newton_iterations(mcap_path: Path) -> list[int]:

@@ -6,32 +6,24 @@ solution, so the expected agreement is the Newton tolerance (1e-10 relative on t
 correction), not the discretization error: the bounds below (1e-8 of the load or
 deflection scale) leave two orders of margin for the conditioning of the system.
 """
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helicosim.scenario import load_scenario, rotor_parameters
 from helicosim_rotor import periodic
-from helicosim_rotor.parameters import defaults
 from helicosim_rotor.rotor import RotorModel
 
 REPO = Path(__file__).resolve().parents[2]
 
 
 def scenario_params(name: str, **overrides) -> dict:
-    """Rotor FMU parameters of a shipped scenario (its [rotor], [flight], [solver] keys)."""
-    sc = tomllib.loads((REPO / "scenarios" / f"{name}.toml").read_text())
-    p = defaults()
-
-    def flat(d, pre):
-        for k, v in d.items():
-            if isinstance(v, dict):
-                flat(v, pre + k + ".")
-            else:
-                p[pre + k] = ",".join(v) if isinstance(v, list) else v
-    for sec in ("rotor", "flight", "solver"):
-        flat(sc.get(sec, {}), sec + ".")
+    """Rotor FMU parameters of a shipped scenario, as the master passes them, plus overrides
+    (keyword a__b__c for key a.b.c)."""
+    # unset keys (None) are not passed: the FMU keeps its own "not given" default
+    p = {k: v for k, v in rotor_parameters(load_scenario(REPO / "scenarios" / f"{name}.toml")).items()
+         if v is not None}
     p.update({k.replace("__", "."): v for k, v in overrides.items()})
     return p
 
