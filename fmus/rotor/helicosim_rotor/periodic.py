@@ -280,14 +280,12 @@ class PeriodicProblem:
                 make, restart, restarts = makers[i]
                 if kept is not None and kept[0] == i and i not in fresh:
                     x, achieved, its = attempt(kept[1], restart, restarts, rhs, rtol, nrm)
-                    print("  DBG kept pc", i, its, "%.1e" % achieved, file=open("/tmp/dbg.log", "a"))
                     if achieved <= 10.0 * rtol and its <= STALE_GMRES_LIMIT:
                         return x
                     best = min(best, achieved)
                 if i not in fresh:
                     fresh[i] = make()
                 x, achieved, its = attempt(fresh[i], restart, restarts, rhs, rtol, nrm)
-                print("  DBG fresh pc", i, its, "%.1e" % achieved, file=open("/tmp/dbg.log", "a"))
                 if achieved <= 10.0 * rtol:
                     self._preferred = i
                     if key is not None:
