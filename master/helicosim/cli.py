@@ -12,6 +12,7 @@ import importlib
 import json
 import platform
 import signal
+import os
 import sys
 import time
 import traceback
@@ -447,5 +448,18 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
 
 
+def entry() -> None:
+    """The `cosim` command: main(), then leave the process without interpreter and library
+    teardown. The outputs are complete and closed by then (MCAP, summary, stdout flushed);
+    the teardown only frees memory, and with pythonfmu 0.7 FMUs loaded through fmpy it has
+    aborted the process after a successful run ("corrupted double-linked list" in a shared
+    library's exit handler, about 1 run in 10 with the elastic rotor), turning a correct
+    result into exit status 134. docs/design.md has the measurements."""
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(int(code or 0))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

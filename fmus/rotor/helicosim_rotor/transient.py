@@ -5,8 +5,10 @@ enforces eq. (30) exactly at the step ends), with Newton iterations per step.
 Second-order accurate; rho_inf < 1 damps the highest (numerical) frequencies
 without touching the rotor's low-frequency response. The blades are independent
 given the inflow, so each blade solves its own ndof x ndof Newton system.
-The Newton matrix M + gamma' h C + beta' h^2 K is taken by complex-step
-differentiation of the residual along each DOF.
+The Newton matrix M + gamma' h C + beta' h^2 K comes from the model's exact linearization
+(or complex-step differentiation of the residual along each DOF), once per step and again
+when the corrections stop contracting; a step that does not converge raises
+TransientStepError instead of returning an unconverged state.
 """
 from __future__ import annotations
 
@@ -16,6 +18,10 @@ from typing import Callable
 import numpy as np
 
 CSTEP = 1e-30
+
+
+class TransientStepError(RuntimeError):
+    """A time step whose Newton iteration did not converge (the march stops loudly)."""
 
 
 @dataclass
@@ -48,25 +54,40 @@ class GeneralizedAlpha:
 
         if n == 0:
             return q, qd, qdd, a, 0
+        J = None
+        last = np.inf
+        converged = False
         for it in range(1, max_iter + 1):
             q_new, qd_new, a_new = predict(qdd_new)
             R = residual(q_new, qd_new, qdd_new)
-            if it == 1 and jacobians is not None:
-                A, B, C = jacobians(q_new, qd_new, qdd_new)
-                J = C + (h * g * c) * B + (h * h * b * c) * A
-            elif it == 1:
-                # Newton matrix once per step (modified Newton): within one step it changes
-                # little, and the converged answer does not depend on it
-                J = np.zeros(q.shape + (n,))
-                for j in range(n):
-                    e = np.zeros(n, dtype=complex)
-                    e[j] = 1j * CSTEP
-                    Rc = residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e)
-                    J[..., :, j] = np.imag(Rc) / CSTEP
+            if J is None:
+                # Newton matrix at the first iterate (modified Newton): within one step it
+                # changes little, and the converged answer does not depend on it; it is
+                # retaken below when the corrections stop contracting
+                if jacobians is not None:
+                    A, B, C = jacobians(q_new, qd_new, qdd_new)
+                    J = C + (h * g * c) * B + (h * h * b * c) * A
+                else:
+                    J = np.zeros(q.shape + (n,))
+                    for j in range(n):
+                        e = np.zeros(n, dtype=complex)
+                        e[j] = 1j * CSTEP
+                        Rc = residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e)
+                        J[..., :, j] = np.imag(Rc) / CSTEP
             dx = -np.linalg.solve(J, R[..., None])[..., 0]
             qdd_new = qdd_new + dx
-            scale = 1.0 + np.max(np.abs(qdd_new))
-            if np.max(np.abs(dx)) <= tol * scale:
+            size = float(np.max(np.abs(dx)))
+            if not np.isfinite(size):
                 break
+            if size <= tol * (1.0 + np.max(np.abs(qdd_new))):
+                converged = True
+                break
+            if size > 0.5 * last:
+                J = None            # slow contraction: a fresh Newton matrix at the next iterate
+            last = size
+        if not converged:
+            raise TransientStepError(f"generalized-alpha step (h = {h:.3g} s) did not converge in {it} Newton "
+                                     f"iterations (last correction {size:.3e}); reduce the step "
+                                     f"(solver.steps_per_rev) or check the inputs")
         q_new, qd_new, a_new = predict(qdd_new)
         return q_new, qd_new, qdd_new, a_new, it
