@@ -18,13 +18,16 @@ linearization blocks dR/dq, dR/dq', dR/dq'' at each instant come from
 complex-step differentiation of the blade model's residual: exact to round-off,
 which is what makes the convergence quadratic.
 
-Linear solves: small systems (n_t * ndof <= DENSE_LIMIT, e.g. rigid blades) are
-factorized densely. Large ones (finite-element blades) use GMRES on the collocation
-operator, preconditioned by the azimuth-averaged operator (block-diagonal per
-harmonic; enough in hover) or by its harmonic-balance form with the azimuthal
-variation of the coefficients kept up to 3/rev (block-banded in the harmonic index,
-sparse LU; needed in forward flight). The Krylov tolerance is far below the Newton tolerance, so the convergence stays
-quadratic.
+Linear solves (PeriodicProblem.blade_solver): small systems (n_t * ndof <= DIRECT_LIMIT,
+e.g. rigid blades) are factorized densely. Larger ones (finite-element blades) use GMRES
+on the exact matrix-free collocation operator, preconditioned by the azimuth-averaged
+operator (block diagonal per harmonic; enough in hover), by the dense LU of the blade
+system (n_t * ndof <= DENSE_LIMIT) or by the cyclic-banded harmonic-balance operator
+(beyond). The Krylov tolerance follows the residual (inexact Newton, still quadratic).
+
+Chord steps (solve_periodic(chord=True), the rotor's default): a Linearization is kept
+while it keeps cutting the residual fast, also from one solve to the next (the next
+coupling iteration), and preconditioners are kept while GMRES stays fast with them.
 """
 from __future__ import annotations
 
@@ -46,7 +49,8 @@ DENSE_LIMIT = 3000
 # coefficient harmonics kept in the banded harmonic-balance preconditioner
 BANDWIDTH = 3
 # a kept (stale) preconditioner is used while GMRES needs at most this many iterations
-# with it; beyond, a fresh one (one banded LU) is cheaper than the extra iterations
+# with it; beyond, a fresh one (one LU) is cheaper than the extra iterations (measured on
+# coupled forward flight: 6 and 12 alike, 25 about 20 % slower)
 STALE_GMRES_LIMIT = 12
 # chord steps (solve_periodic(chord=True)) continue while each cuts the scaled residual to
 # at most this fraction of the last: a chord step costs one residual and a few Krylov
