@@ -38,9 +38,10 @@ from typing import Callable
 import numpy as np
 import scipy.linalg
 
+from . import complex_step
 from .harmonics import differentiation_matrix
 
-CSTEP = 1e-30
+CSTEP = complex_step.H
 # blade systems up to DIRECT_LIMIT (n_t * ndof) are solved by dense LU; up to DENSE_LIMIT
 # the dense LU serves as GMRES preconditioner (an LU of 3000 costs about 1 s on one core;
 # kept, it makes the later chord steps a few Krylov iterations); beyond, the banded one
@@ -125,15 +126,10 @@ class PeriodicProblem:
             return self.blade_jacobians(q, qd, qdd, lambda0)
         blocks = []
         tblocks = []
+        base = (q, qd, qdd)
         for which in range(3):
-            Jb = np.zeros((nb, nt, n, n))
-            Tb = np.zeros((nb, nt, n))
-            for j in range(n):
-                args = [q.astype(complex), qd.astype(complex), qdd.astype(complex)]
-                args[which][..., j] += 1j * CSTEP
-                R, thrust = self.blade_residual(*args, lambda0)
-                Jb[..., :, j] = np.imag(R) / CSTEP
-                Tb[..., j] = np.imag(thrust) / CSTEP
+            Jb, Tb = complex_step.columns(
+                lambda e: self.blade_residual(*(a + e if k == which else a for k, a in enumerate(base)), lambda0), n)
             blocks.append(Jb)
             tblocks.append(Tb)
         R, thrust = self.blade_residual(q, qd, qdd, lambda0 + 1j * CSTEP)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import harmonics
+from . import complex_step, harmonics
 from .aero.quasi_steady import Airfoil
 from .blade.base import BladeEnvironment, Controls, RotorContext
 from .blade.rigid import RigidBlade
@@ -265,11 +265,7 @@ class RotorModel:
                 if hasattr(self.blade, "jacobians"):
                     K = self.blade.jacobians(q, z, z, env)[0][0]
                 else:
-                    K = np.zeros((self.nb, n, n))
-                    for j in range(n):
-                        e = np.zeros(n, dtype=complex)
-                        e[j] = 1e-30j
-                        K[..., j] = np.imag(self.blade.residual(q + e, z, z, env)[0]) / 1e-30
+                    K = complex_step.columns(lambda e: self.blade.residual(q + e, z, z, env)[0], n)
                 dq = -np.linalg.solve(K, R[..., None])[..., 0]
                 q = q + dq
                 if np.max(np.abs(dq)) <= 1e-12 * (1.0 + np.max(np.abs(q))):

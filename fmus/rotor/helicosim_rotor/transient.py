@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-CSTEP = 1e-30
+from . import complex_step
 
 
 class TransientStepError(RuntimeError):
@@ -68,12 +68,8 @@ class GeneralizedAlpha:
                     A, B, C = jacobians(q_new, qd_new, qdd_new)
                     J = C + (h * g * c) * B + (h * h * b * c) * A
                 else:
-                    J = np.zeros(q.shape + (n,))
-                    for j in range(n):
-                        e = np.zeros(n, dtype=complex)
-                        e[j] = 1j * CSTEP
-                        Rc = residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e)
-                        J[..., :, j] = np.imag(Rc) / CSTEP
+                    J = complex_step.columns(
+                        lambda e: residual(q_new + h * h * b * c * e, qd_new + h * g * c * e, qdd_new + e), n)
             dx = -np.linalg.solve(J, R[..., None])[..., 0]
             qdd_new = qdd_new + dx
             size = float(np.max(np.abs(dx)))
