@@ -9,8 +9,8 @@ beam with five nodes" gives the lateral deflection at mid-span (Fig. 9). Fig. 8 
 sketch) is missing from the text, so the system is reconstructed here.
 
 Interpretation (the reasoning):
-- The data are those of the axially restrained hinged beam of the incremental-harmonic-
-  balance beam studies of Lau and Cheung (Ref. [28] is in that family): the only
+- The setting resembles the axially restrained hinged beams of the incremental-harmonic-
+  balance literature (the text does not identify Ref. [28] further): the only
   nonlinearity such a beam has is the membrane stretching that a transverse deflection
   causes when the ends cannot approach each other freely, and Kt (a force per length)
   is the axial spring that restrains them. So: hinged-hinged beam (w = 0 at both ends,
