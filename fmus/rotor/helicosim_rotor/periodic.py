@@ -179,7 +179,7 @@ class PeriodicProblem:
         P = Ah[0][None] + s[:, None, None] * Bh[0][None] + (s ** 2)[:, None, None] * Ch[0][None]
         return AveragedPreconditioner(np.linalg.inv(P))
 
-    def banded_preconditioner(self, A, B, C, bandwidth: int = 2):
+    def banded_preconditioner(self, A, B, C, bandwidth: int = BANDWIDTH):
         """J in the harmonic basis with the coefficients' azimuthal variation kept up to
         `bandwidth` per rev: J_kl for cyclic |k - l| <= bandwidth (harmonic balance with
         the coefficient spectrum truncated; exact spectral derivatives). Cyclic, because
