@@ -330,13 +330,10 @@ class RotorModel:
         return state
 
     def set_state(self, state):
-        state_in = state
-        kept = state.get("preconditioners", {})
-        state = copy.deepcopy({"warm": state["warm"], "transient": state["transient"]})
-        self._warm = state["warm"]
-        self.transient = state["transient"]
-        self._preconditioners = {k: dict(v) for k, v in kept.items()}
-        self._linearization = dict(state_in.get("linearization", {}))
+        self._warm = copy.deepcopy(state["warm"])
+        self.transient = copy.deepcopy(state["transient"])
+        self._preconditioners = {k: dict(v) for k, v in state.get("preconditioners", {}).items()}
+        self._linearization = dict(state.get("linearization", {}))
 
 
 __all__ = ["RotorModel", "PeriodicSolution", "JUNCTION", "LOADS", "OBSERVABLES", "MAX_BLADES", "H_MAX"]
