@@ -1,0 +1,55 @@
+"""FMU state of helicosim's slaves: snapshot, restore and (de)serialization in one place.
+
+pythonfmu saves only the registered FMI variables unless a slave overrides its state hooks
+(docs/design.md), and the slaves keep hidden state (inputs, outputs, integrator history,
+Newton warm starts), so both slaves mix in `SnapshotState`: the whole state dict is
+deep-copied for fmi2GetFMUstate, restored IN PLACE for fmi2SetFMUstate (the variables'
+getters and setters hold references to its arrays, which must stay the same objects), and
+pickled for fmi2SerializeFMUstate. A rollback then replays bit for bit.
+"""
+from __future__ import annotations
+
+import copy
+import pickle
+
+import numpy as np
+
+
+def restore_in_place(target: dict, state: dict) -> None:
+    """Copy `state` into `target`: arrays element-wise into the existing arrays (same shape),
+    nested dicts recursively, everything else by (deep-copied) value."""
+    for key, value in state.items():
+        old = target.get(key)
+        if isinstance(value, np.ndarray) and isinstance(old, np.ndarray) and old.shape == value.shape:
+            old[...] = value
+        elif isinstance(value, dict) and isinstance(old, dict):
+            old.clear()
+            old.update(copy.deepcopy(value))
+        else:
+            target[key] = copy.deepcopy(value)
+
+
+class SnapshotState:
+    """Mixin for an Fmi2Slave whose state is `self._s` (a dict) plus what `_extra_state()`
+    returns; `_restore_extra(extra)` puts the latter back (defaults: nothing)."""
+
+    def _extra_state(self):
+        return None
+
+    def _restore_extra(self, extra) -> None:
+        pass
+
+    def _get_fmu_state(self):
+        return {"s": copy.deepcopy(self._s), "extra": self._extra_state()}
+
+    def _set_fmu_state(self, state):
+        restore_in_place(self._s, state["s"])
+        self._restore_extra(state["extra"])
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        return pickle.loads(data)
