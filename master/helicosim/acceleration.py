@@ -4,24 +4,24 @@ One small interface (`Acceleration`): `initialize(x0)`, `perform(x, x_tilde) -> 
 `converged()`. With the fixed-point map H (rotor then fuselage, paper section 3 (a)-(d)),
 x_tilde = H(x) and the residual is r = x_tilde - x. Every scheme updates
 
-    x_next = x + omega_k r
+    x_next = x + w_k r
 
-and differs only in how omega_k is chosen:
+and differs only in how the relaxation factor w_k is chosen:
 
-- `NoAcceleration`:  omega_k = 1 (plain Gauss-Seidel partition iteration, the paper's (d));
-- `ConstantRelaxation(omega)`: omega_k = omega;
-- `Aitken(omega0)`: dynamic relaxation of Irons & Tuck (1969), vector form as in
+- `NoAcceleration`:  w_k = 1 (plain Gauss-Seidel partition iteration, the paper's (d));
+- `ConstantRelaxation(w)`: w_k = w;
+- `Aitken(w0)`: dynamic relaxation of Irons & Tuck (1969), vector form as in
   preCICE and Kuettler & Wall (2008):
-      omega_k = -omega_{k-1} * r_{k-1}.(r_k - r_{k-1}) / ||r_k - r_{k-1}||^2,
-  omega_0 = the initial relaxation. When the denominator vanishes (r_k == r_{k-1},
+      w_k = -w_{k-1} * r_{k-1}.(r_k - r_{k-1}) / ||r_k - r_{k-1}||^2,
+  w_0 = the initial relaxation. When the denominator vanishes (r_k == r_{k-1},
   e.g. the iteration has stalled exactly) the previous factor is kept.
 
-- `IQNILS(omega0)`: interface quasi-Newton with inverse Jacobian from a least-squares
+- `IQNILS(w0)`: interface quasi-Newton with inverse Jacobian from a least-squares
   model (Degroote, Bathe & Vierendeels 2009; preCICE's IQN-ILS). With the differences
   V = [r_k - r_i], W = [x_tilde_k - x_tilde_i] over the kept history,
       c = argmin ||V c + r_k||,   x_next = x_tilde_k + W c,
   which is exact for an affine map once the history spans its range. The first step is
-  a relaxation with omega0. It converges where no scalar factor can: for a map whose
+  a relaxation with w0. It converges where no scalar factor can: for a map whose
   Jacobian has eigenvalues both >> 1 and < 1 (the "added-mass" instability of
   displacement-in, load-out partitioning when the rotor's inertia beats the airframe's
   dynamic stiffness at some harmonic).
@@ -63,11 +63,11 @@ class ConstantRelaxation(Acceleration):
         super().__init__()
         if not 0.0 < relaxation < 2.0:
             raise ValueError("relaxation must be in (0, 2)")
-        self.omega = float(relaxation)
+        self.factor = float(relaxation)
 
     def perform(self, x, x_tilde):
-        self.relaxation = self.omega
-        return x + self.omega * (x_tilde - x)
+        self.relaxation = self.factor
+        return x + self.factor * (x_tilde - x)
 
 
 class Aitken(Acceleration):
@@ -77,11 +77,11 @@ class Aitken(Acceleration):
         super().__init__()
         self.initial = float(initial_relaxation)
         self._r_prev: np.ndarray | None = None
-        self._omega = self.initial
+        self._factor = self.initial
 
     def initialize(self, x0):
         self._r_prev = None
-        self._omega = self.initial
+        self._factor = self.initial
 
     def perform(self, x, x_tilde):
         r = (np.asarray(x_tilde, dtype=float) - np.asarray(x, dtype=float)).ravel()
@@ -90,10 +90,10 @@ class Aitken(Acceleration):
             den = float(dr @ dr)
             # guard: a zero (or denormal) denominator keeps the previous factor
             if den > 1e-300 and np.isfinite(den):
-                self._omega = -self._omega * float(self._r_prev @ dr) / den
+                self._factor = -self._factor * float(self._r_prev @ dr) / den
         self._r_prev = r
-        self.relaxation = self._omega
-        return x + self._omega * (np.asarray(x_tilde, dtype=float) - x)
+        self.relaxation = self._factor
+        return x + self._factor * (np.asarray(x_tilde, dtype=float) - x)
 
     def converged(self):
         self._r_prev = None

@@ -3,9 +3,12 @@
 pythonfmu runs every FMU's Python code inside the host interpreter, and two FMUs
 whose modules share a name silently run the first one's code (also after a
 rebuild in the same process). Each FMU therefore gets its physics package copied
-under a content-hashed name (``helicosim_rotor_<hash>``) and a generated slave
+under a content-hashed name (``helicosim_rotor_<hash>``), with the shared FMI package
+(helicosim_fmi: contract names, Fourier layout, schema, input error, slave state) copied
+inside it as the subpackage ``_fmi`` (reached through the package's ``fmi`` module), so
+every FMU is self-contained; and a generated slave
 script ``HelicosimRotor_<hash>.py`` whose class subclasses the package's slave.
-The hash covers the package sources, the airframe file and the pythonfmu
+The hash covers the package sources, the shared package, the airframe file and the pythonfmu
 version, so a changed source or airframe always yields a new module name and
 stale code can never run. An FMU on disk is reused only when its
 modelIdentifier carries the current hash.
@@ -29,6 +32,8 @@ from xml.etree import ElementTree
 ROOT = Path(__file__).resolve().parents[2]
 ROTOR_DIR = ROOT / "fmus" / "rotor"
 FUSELAGE_DIR = ROOT / "fmus" / "fuselage"
+SHARED_DIR = ROOT / "fmus" / "common" / "helicosim_fmi"   # bundled into every FMU as <package>._fmi
+SHARED_NAME = "_fmi"
 DEFAULT_OUTDIR = Path("build") / "fmus"
 HASH_LENGTH = 12
 
@@ -70,9 +75,10 @@ def content_hash(kind: _FmuKind, airframe: Path | None = None) -> str:
     h.update(b"helicosim-fmu-v1\0" + kind.model_prefix.encode() + b"\0")
     h.update(_pythonfmu_version().encode() + b"\0")
     h.update(Path(__file__).read_bytes())
-    for path in _source_files(kind.package_dir):
-        h.update(str(path.relative_to(kind.package_dir)).encode() + b"\0")
-        h.update(path.read_bytes() + b"\0")
+    for folder in (kind.package_dir, SHARED_DIR):
+        for path in _source_files(folder):
+            h.update(str(path.relative_to(folder)).encode() + b"\0")
+            h.update(path.read_bytes() + b"\0")
     if kind.documentation.is_dir():
         for path in _source_files(kind.documentation):
             h.update(path.read_bytes())
@@ -103,8 +109,9 @@ def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> 
     with tempfile.TemporaryDirectory(prefix="helicosim_build_") as tmp:
         tmp = Path(tmp)
         pkg = f"{kind.package}_{digest}"
-        shutil.copytree(kind.package_dir, tmp / pkg,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+        shutil.copytree(kind.package_dir, tmp / pkg, ignore=ignore)
+        shutil.copytree(SHARED_DIR, tmp / pkg / SHARED_NAME, ignore=ignore)
         project_files = [str(tmp / pkg)]
         if airframe is not None:
             shutil.copy2(airframe, tmp / "airframe.toml")

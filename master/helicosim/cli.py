@@ -9,14 +9,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import platform
 import signal
 import os
 import sys
-import time
 import traceback
-from importlib import metadata as importlib_metadata
 from pathlib import Path
 
 import numpy as np
@@ -26,11 +22,11 @@ from .errors import FmuError, InputError
 
 EXIT_OK, EXIT_FAILURE, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
-DEFAULT_FMU_DIR = Path("build") / "fmus"
+DEFAULT_FMU_DIR = Path("build") / "fmus"   # as helicosim.run's
 
 
 class MissingModule(Exception):
-    """An optional helicosim module (build, contract, model CLIs) is not installed."""
+    """An optional helicosim module (the model CLIs of `cosim modes`) is not installed."""
 
 
 def _import_optional(name: str, purpose: str):
@@ -43,28 +39,8 @@ def _import_optional(name: str, purpose: str):
         raise
 
 
-def _contract_module():
-    """helicosim.contract if present (written by the fuselage developer), else None."""
-    try:
-        return _import_optional("helicosim.contract", "the junction contract check")
-    except MissingModule:
-        return None
-
-
 def _repo_root() -> Path:
     return Path(__file__).resolve().parents[2]
-
-
-def _versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for dist in ("helicosim", "fmpy", "pythonfmu", "mcap", "numpy", "scipy", "rich"):
-        try:
-            out[dist] = importlib_metadata.version(dist)
-        except importlib_metadata.PackageNotFoundError:
-            if dist == "helicosim":
-                from . import __version__
-                out[dist] = __version__ + " (not installed)"
-    return out
 
 
 class _Interrupt:
@@ -95,197 +71,70 @@ class _Interrupt:
 
 # --------------------------------------------------------------------------- run
 
-def _obtain_fmus(scenario, args):
-    """Paths of the rotor FMU and (coupled) the fuselage FMU: given, or built/reused."""
-    outdir = Path(args.fmu_dir)
-    builder = None
-    if args.rotor_fmu:
-        rotor = Path(args.rotor_fmu).resolve()
-        if not rotor.is_file():
-            raise InputError("--rotor-fmu", None, f"file not found: {rotor}")
+def _show_progress(event: str, data: dict) -> None:
+    if event == "start":
+        display.console.print(f"partition iteration: {data['configuration']}, "
+                              f"{data['acceleration']} acceleration, tolerance "
+                              f"{data['tolerance']:g}, N = {data['harmonics']} harmonics")
+        _show_progress.tolerance = data["tolerance"]
+    elif data["residual"] is None:
+        display.console.print("  rotor periodic solution (rigid hub)")
     else:
-        builder = _import_optional("helicosim.build", "building the FMUs")
-        rotor = Path(builder.build_rotor(outdir))
-    fuselage = None
-    if scenario.configuration == "coupled":
-        if scenario["fuselage.fmu"] is not None:
-            fuselage = Path(scenario["fuselage.fmu"])
-        else:
-            builder = builder or _import_optional("helicosim.build", "building the FMUs")
-            fuselage = Path(builder.build_fuselage(Path(scenario["fuselage.airframe"]), outdir))
-    return rotor, fuselage
+        display.progress_line(data["iteration"], data["residual"], data["relaxation"],
+                              _show_progress.tolerance)
 
 
 def cmd_run(args) -> int:
-    from .acceleration import make_acceleration
-    from .convergence import RelativeChange
-    from .coupling import PartitionIteration, blade_passage_mask
-    from .fmu import Fmu, sha256_file
-    from .interface import FuselagePeriodic, RotorPeriodic
-    from .mcap_log import RunLog
-    from .scenario import load_scenario, rotor_parameters
-    from .summary import write_summary
+    """`cosim run`: helicosim.run with a progress display; the result becomes an exit code."""
+    from .run import run
 
-    scenario = load_scenario(args.scenario, args.set or [], purpose="run")
-    mcap_path = Path(args.mcap).resolve() if args.mcap else Path(scenario["output.mcap"])
-    summary_path = (Path(args.summary).resolve() if args.summary
-                    else scenario["output.summary"])
-    omega = scenario["rotor.omega"]
-    period = 2.0 * np.pi / omega
-    n = scenario["solver.harmonics"]
-    blades = scenario["rotor.blades"]
-    tol = scenario["coupling.tolerance"]
-
-    t_start = time.perf_counter()
-    t_build = 0.0
-    try:
-        log = RunLog(mcap_path)
-    except OSError as exc:
-        src = "--mcap" if args.mcap else str(scenario.path)
-        raise InputError(src, "output.mcap", f"cannot write {mcap_path}: {exc.strerror or exc}") \
-            from None
-    fmus = []
-    code = EXIT_FAILURE
     with _Interrupt() as interrupt:
         try:
-            log.status("running", f"cosim run {scenario.path}", t=0.0)
-            t0 = time.perf_counter()
-            rotor_path, fuselage_path = _obtain_fmus(scenario, args)
-            t_build = time.perf_counter() - t0
-            if fuselage_path is not None:
-                contract = _contract_module()
-                if contract is not None:
-                    problems = list(contract.check_fuselage_fmu(fuselage_path))
-                    if problems:
-                        raise InputError(fuselage_path, None,
-                                         "does not meet the fuselage junction contract: "
-                                         + "; ".join(problems))
-            meta = {"scenario_path": str(scenario.path.resolve()), "scenario_text": scenario.text,
-                    "overrides": json.dumps(scenario.overrides),
-                    "values": json.dumps({k: (str(v) if isinstance(v, Path) else v)
-                                          for k, v in scenario.values.items()}),
-                    "versions": json.dumps(_versions()), "command": json.dumps(sys.argv),
-                    "fmu.rotor.path": str(rotor_path), "fmu.rotor.sha256": sha256_file(rotor_path)}
-            if fuselage_path is not None:
-                meta["fmu.fuselage.path"] = str(fuselage_path)
-                meta["fmu.fuselage.sha256"] = sha256_file(fuselage_path)
-
-            log.metadata("helicosim", meta)
-
-            rotor_fmu = Fmu(rotor_path, role="rotor")
-            fmus.append(rotor_fmu)
-            params = {"mode": "periodic", **rotor_parameters(scenario)}
-            used = rotor_fmu.set_parameters(params)
-            log.metadata("helicosim.rotor_parameters", {
-                "set": json.dumps(sorted(used)),
-                "not_in_fmu": json.dumps(sorted(set(params) - set(used)))})
-            rotor_fmu.initialize(0.0)
-            rotor = RotorPeriodic(rotor_fmu, n, blades, omega)
-            fuselage = None
-            if fuselage_path is not None:
-                fus_fmu = Fmu(fuselage_path, role="fuselage")
-                fmus.append(fus_fmu)
-                fus_fmu.set_parameters({"mode": "periodic", "omega": omega, "harmonics": n})
-                fus_fmu.initialize(0.0)
-                fuselage = FuselagePeriodic(fus_fmu, n, omega)
-
-            def on_iteration(k, residual, relaxation, newton):
-                if residual is None:
-                    display.console.print("  rotor periodic solution (rigid hub)")
-                    return
-                display.progress_line(k, residual, relaxation, tol)
-                log.iteration(k, residual, relaxation, (k - 1) * period, newton)
-
-            display.console.print(f"partition iteration: {scenario.configuration}, "
-                                  f"{scenario['coupling.acceleration']} acceleration, "
-                                  f"tolerance {tol:g}, N = {n} harmonics")
-            scheme = PartitionIteration(
-                rotor, fuselage,
-                make_acceleration(scenario["coupling.acceleration"],
-                                  scenario["coupling.relaxation"]),
-                RelativeChange(tol), scenario["coupling.max_iterations"],
-                callback=on_iteration, should_stop=lambda: interrupt.requested,
-                harmonic_mask=(blade_passage_mask(scenario["solver.harmonics"], scenario["rotor.blades"])
-                               if scenario["coupling.filter"] == "blade-passage" else None))
-            result = scheme.run()
-
-            if result.status == "interrupted":
-                raise KeyboardInterrupt
-            log.periodic(result, scenario["solver.steps_per_rev"], blades)
-            if summary_path is not None:
-                try:
-                    write_summary(result, summary_path)
-                except OSError as exc:
-                    raise InputError("--summary" if args.summary else str(scenario.path),
-                                     "output.summary", f"cannot write {summary_path}: "
-                                     f"{exc.strerror or exc}") from None
-            display.final_table(result, blades)
-            if result.success:
-                log.status("converged", result.message)
-                display.console.print(result.message)
-                code = EXIT_OK
-            else:
-                log.status("not-converged", result.message + "; residual history: "
-                           + ", ".join(f"{r:.3e}" for r in result.residual_history))
-                display.residual_history(result.residual_history)
-                display.error(result.message)
-                code = EXIT_NOT_CONVERGED
-            if summary_path is not None:
-                display.console.print(f"summary: {summary_path}")
-            display.console.print(f"log: {mcap_path}")
-            t_rotor = fmus[0].fmi_time
-            t_fus = fmus[1].fmi_time if len(fmus) > 1 else 0.0
-            t_all = time.perf_counter() - t_start
-            display.console.print(
-                f"timing: build {t_build:.3f} s, rotor FMU {t_rotor:.3f} s, fuselage FMU "
-                f"{t_fus:.3f} s, master {t_all - t_build - t_rotor - t_fus:.3f} s "
-                f"(FMI calls: rotor {fmus[0].fmi_calls}, fuselage "
-                f"{fmus[1].fmi_calls if len(fmus) > 1 else 0})")
+            res = run(args.scenario, args.set or [], _show_progress, mcap=args.mcap,
+                      summary=args.summary, fmu_dir=args.fmu_dir, rotor_fmu=args.rotor_fmu,
+                      should_stop=lambda: interrupt.requested)
         except KeyboardInterrupt:
-            log.status("interrupted", "interrupted by the user (SIGINT)")
             display.error("interrupted")
-            code = EXIT_INTERRUPTED
-        except InputError as exc:
+            return EXIT_INTERRUPTED
+        except (InputError, FmuError) as exc:
             if interrupt.requested:
-                log.status("interrupted", "interrupted by the user (SIGINT)")
-                code = EXIT_INTERRUPTED
-            else:
-                log.status("failed", str(exc))
-                display.error(str(exc))
-                code = EXIT_INPUT
-        except (FmuError, MissingModule) as exc:
-            if interrupt.requested:
-                log.status("interrupted", f"interrupted by the user (SIGINT); {exc}")
                 display.error("interrupted")
-                code = EXIT_INTERRUPTED
-            else:
-                log.status("failed", str(exc))
-                display.error(str(exc))
-                code = EXIT_FAILURE
+                return EXIT_INTERRUPTED
+            display.error(str(exc))
+            return EXIT_INPUT if isinstance(exc, InputError) else EXIT_FAILURE
         except Exception as exc:  # an internal bug: say so, keep the traceback for the report
-            msg = f"internal error: {exc.__class__.__name__}: {exc}"
             if interrupt.requested:
-                log.status("interrupted", f"interrupted by the user (SIGINT); {msg}")
-                code = EXIT_INTERRUPTED
-            else:
-                log.status("failed", msg)
-                display.error(msg)
-                traceback.print_exc(file=sys.stderr)
-                code = EXIT_FAILURE
-        finally:
-            for f in fmus:
-                try:
-                    f.close()
-                except Exception:
-                    pass
-            log.close()
+                display.error("interrupted")
+                return EXIT_INTERRUPTED
+            display.error(f"internal error: {exc.__class__.__name__}: {exc}")
+            traceback.print_exc(file=sys.stderr)
+            return EXIT_FAILURE
+    if res.status == "interrupted":
+        display.error("interrupted")
+        return EXIT_INTERRUPTED
+    display.final_table(res.coupling, res.scenario["rotor.blades"])
+    if res.converged:
+        display.console.print(res.message)
+        code = EXIT_OK
+    else:
+        display.residual_history(res.residual_history)
+        display.error(res.message)
+        code = EXIT_NOT_CONVERGED
+    if res.summary_path is not None:
+        display.console.print(f"summary: {res.summary_path}")
+    display.console.print(f"log: {res.mcap}")
+    t = res.timing
+    display.console.print(
+        f"timing: build {t['build']:.3f} s, rotor FMU {t['rotor']:.3f} s, fuselage FMU "
+        f"{t['fuselage']:.3f} s, master {t['master']:.3f} s (FMI calls: rotor "
+        f"{res.fmi_calls['rotor']}, fuselage {res.fmi_calls['fuselage']})")
     return code
 
 
 # --------------------------------------------------------------------------- build
 
 def cmd_build(args) -> int:
-    builder = _import_optional("helicosim.build", "cosim build")
+    from . import build as builder
     outdir = Path(args.output)
     airframes = [Path(a) for a in args.airframes]
     if not airframes:
@@ -368,8 +217,8 @@ def cmd_check(args) -> int:
     path = Path(args.fmu)
     if not path.is_file():
         raise InputError(path, None, "file not found")
-    contract = _import_optional("helicosim.contract", "cosim check")
-    problems = list(contract.check_fuselage_fmu(path))
+    from .contract import check_fuselage_fmu
+    problems = check_fuselage_fmu(path)
     if problems:
         print(f"{path}: does not meet the fuselage junction contract "
               f"({len(problems)} problem{'s' if len(problems) != 1 else ''}):")

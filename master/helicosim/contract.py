@@ -1,7 +1,6 @@
-"""The junction contract of a fuselage FMU (README.md ("FMU variables"), "Fuselage FMU";
-README.md ("Fuselage"), "Junction contract"): the variables any fuselage FMU must have so the
-master can couple it. Used by `cosim check FUSELAGE.fmu` and by `cosim run` before it
-starts.
+"""`cosim check`: hold a fuselage FMU against the junction contract (helicosim_fmi.contract,
+docs/fmi-interface.md), the variables any fuselage FMU must have so the master can couple
+it. Used by `cosim check FUSELAGE.fmu` and by `cosim run` before it starts.
 
 `check_fuselage_fmu(path) -> list[str]` returns one line per missing or mismatched
 variable (empty list: the FMU complies). Names, type, causality and variability are
@@ -10,48 +9,9 @@ have its full set of variables.
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
-H_MAX = 16
-LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
-PARAMETER_VARIABILITY = ("fixed", "tunable")
-SIGNAL_VARIABILITY = ("continuous", "discrete")
-
-
-def _coefficients(base: str) -> list[str]:
-    return ([f"{base}.mean"] + [f"{base}.cos_{n}" for n in range(1, H_MAX + 1)]
-            + [f"{base}.sin_{n}" for n in range(1, H_MAX + 1)])
-
-
-def expected_variables() -> dict[str, tuple[str, str, tuple[str, ...]]]:
-    """name -> (type, causality, allowed variabilities) of the mandatory variables."""
-    exp: dict[str, tuple[str, str, tuple[str, ...]]] = {
-        "mode": ("String", "parameter", PARAMETER_VARIABILITY),
-        "omega": ("Real", "parameter", PARAMETER_VARIABILITY),
-        "harmonics": ("Integer", "parameter", PARAMETER_VARIABILITY),
-    }
-    for load in LOADS:
-        for name in _coefficients(f"hub.periodic.{load}"):
-            exp[name] = ("Real", "input", SIGNAL_VARIABILITY)
-        exp[f"hub.{load}"] = ("Real", "input", SIGNAL_VARIABILITY)
-    for c in COMPONENTS:
-        for name in _coefficients(f"junction.periodic.{c}"):
-            exp[name] = ("Real", "output", SIGNAL_VARIABILITY)
-        for kind in ("disp", "vel", "acc"):
-            exp[f"junction.{kind}.{c}"] = ("Real", "output", SIGNAL_VARIABILITY)
-    return exp
-
-
-def station_variables(station: str) -> list[str]:
-    names = [f"station.{station}.acc.{a}" for a in ("x", "y", "z")]
-    for a in ("ax", "ay", "az"):
-        names += _coefficients(f"station.{station}.periodic.{a}")
-    return names
-
-
-_STATION_RE = re.compile(r"^station\.([A-Za-z_][A-Za-z0-9_]*)\.")
+from helicosim_fmi import contract
 
 
 def _check(name, var, typ, causality, variabilities) -> list[str]:
@@ -82,18 +42,18 @@ def check_fuselage_fmu(path) -> list[str]:
     if md.coSimulation is None:
         problems.append("the FMU does not support co-simulation")
     variables = {v.name: v for v in md.modelVariables}
-    for name, (typ, causality, variabilities) in expected_variables().items():
+    for name, (typ, causality, variabilities) in contract.fuselage_required().items():
         var = variables.get(name)
         if var is None:
             problems.append(f"missing variable {name} ({typ} {causality})")
         else:
             problems += _check(name, var, typ, causality, variabilities)
-    stations = sorted({m.group(1) for n in variables if (m := _STATION_RE.match(n))})
+    stations = sorted({m.group(1) for n in variables if (m := contract.STATION_RE.match(n))})
     for s in stations:
-        for name in station_variables(s):
+        for name in contract.station_variables(s):
             var = variables.get(name)
             if var is None:
                 problems.append(f"missing variable {name} (Real output) of station '{s}'")
             else:
-                problems += _check(name, var, "Real", "output", SIGNAL_VARIABILITY)
+                problems += _check(name, var, "Real", "output", contract.SIGNAL_VARIABILITY)
     return problems

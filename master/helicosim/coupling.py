@@ -36,7 +36,9 @@ import numpy as np
 
 from .acceleration import Acceleration
 from .convergence import RelativeChange
-from .interface import JUNCTION, FuselagePeriodic, RotorPeriodic
+from helicosim_fmi import contract
+
+from .periodic_fmus import FuselagePeriodic, RotorPeriodic
 
 
 @dataclass
@@ -123,7 +125,7 @@ class PartitionIteration:
 
     def run(self) -> CouplingResult:
         t0 = time.perf_counter()
-        shape = (len(JUNCTION), 2 * self.rotor.n + 1)
+        shape = (len(contract.JUNCTION), 2 * self.rotor.n + 1)
         x = np.zeros(shape)
         newton: list[dict] = []
 

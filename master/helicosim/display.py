@@ -6,8 +6,8 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from . import fourier
-from .interface import HUB_LOADS
+from helicosim_fmi import fourier
+from helicosim_fmi.contract import HUB_LOADS
 
 console = Console(highlight=False, soft_wrap=True)  # long lines are not cut at 80 columns
 err_console = Console(stderr=True, highlight=False)

@@ -1,30 +1,17 @@
 """Exceptions the `cosim` command turns into exit codes.
 
-- `InputError`  -> exit 2 (bad user input, one line, no traceback)
+- `InputError`  -> exit 2 (bad user input, one line "FILE: KEY: problem", no traceback;
+  the shared type of helicosim_fmi.errors)
 - `FmuError`    -> exit 1 (an FMU call failed; carries the FMU's own log message)
 """
 
 from __future__ import annotations
 
+from helicosim_fmi import errors as _shared_errors
 
-class InputError(Exception):
-    """Bad user input: `str()` is one line "FILE: KEY: problem".
 
-    `file` is the file the value came from (or "--set" for a command-line override),
-    `key` the dotted scenario key or table/entry (None when the whole file is at fault).
-    """
-
-    def __init__(self, file, key: str | None, message: str):
-        self.file = str(file)
-        self.key = key
-        self.message = message
-        super().__init__(str(self))
-
-    def __str__(self) -> str:
-        text = " ".join(str(self.message).split())  # always one line
-        if self.key:
-            return f"{self.file}: {self.key}: {text}"
-        return f"{self.file}: {text}"
+# the one input-error type, shared with the model packages (helicosim_fmi.errors)
+InputError = _shared_errors.InputError
 
 
 class FmuError(Exception):

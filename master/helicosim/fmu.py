@@ -143,10 +143,6 @@ class Fmu:
     def has(self, name: str) -> bool:
         return name in self.variables
 
-    def names(self, causality: str | None = None) -> list[str]:
-        return [v.name for v in self.model_description.modelVariables
-                if causality is None or v.causality == causality]
-
     def real_group(self, names: Iterable[str]) -> RealGroup:
         names = list(names)
         missing = [n for n in names if n not in self.variables]
@@ -251,7 +247,6 @@ class Fmu:
 _LIVE: dict[str, "Fmu"] = {}
 _serial = 0
 _CALLBACKS = None
-_UNCLAIMED: list[str] = []
 
 
 def _dispatch(env, instance, status, category, message):
@@ -259,10 +254,8 @@ def _dispatch(env, instance, status, category, message):
     text = message.decode("utf-8", "replace") if message else ""
     cat = category.decode("utf-8", "replace") if category else ""
     fmu = _LIVE.get(name)
-    if fmu is not None:
+    if fmu is not None:   # a message of an instance already closed has no one to read it
         fmu._record(status, cat, text)
-    else:
-        _UNCLAIMED.append(f"{name}: {text}")
 
 
 def _shared_callbacks():

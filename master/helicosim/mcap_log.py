@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import Writer
 
-from . import fourier
-from .interface import HUB_LOADS, JUNCTION
+from helicosim_fmi import fourier
+from helicosim_fmi.contract import HUB_LOADS, JUNCTION
 
 STATUSES = ("running", "converged", "not-converged", "failed", "interrupted")
 
@@ -131,7 +131,7 @@ class RunLog:
         if result.hub_loads is None:
             return
         omega = result.omega
-        psi = fourier.azimuths(steps)
+        psi = fourier.grid(steps)
         t = psi / omega
         loads = fourier.evaluate(result.hub_loads, psi)  # (6, steps)
         for j in range(steps):

@@ -13,8 +13,8 @@ import json
 import math
 from pathlib import Path
 
-from . import fourier
-from .interface import HUB_LOADS, JUNCTION
+from helicosim_fmi import fourier
+from helicosim_fmi.contract import HUB_LOADS, JUNCTION
 
 
 def _num(v):

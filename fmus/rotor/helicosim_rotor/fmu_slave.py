@@ -1,4 +1,4 @@
-"""The rotor FMU (FMI 2.0 co-simulation, pythonfmu): README.md ("FMU variables").
+"""The rotor FMU (FMI 2.0 co-simulation, pythonfmu): docs/fmi-interface.md.
 
 Two modes in one FMU:
 - periodic: every doStep returns the rotor's periodic response to the current
@@ -7,16 +7,17 @@ Two modes in one FMU:
 - transient: doStep marches eq. (30) in time (generalized-alpha), the junction
   motion inputs held over the step.
 
-The model is built in exitInitializationMode from the parameters. Errors are
-logged with their message (fmpy only sees a status code otherwise) before the
-call fails. Full state (parameters, inputs, outputs, Newton warm start,
-integrator history) is deep-copied for get/setFMUstate and pickled for
-serialization, so a rollback replays bit for bit.
+The variables are declared from the junction contract (helicosim_fmi.contract) and the
+rotor's parameter schema (parameters.py): one parameter per key, named by its dotted
+path. The model is built in exitInitializationMode from the parameters the host SET
+(the others are "not given": their defaults are derived as in a scenario), validated by
+the schema. Errors are logged with their message (fmpy only sees a status code
+otherwise) before the call fails. The full state (parameters, inputs, outputs, Newton
+warm start, integrator history) is snapshotted for get/setFMUstate and pickled for
+serialization (helicosim_fmi.slave_state), so a rollback replays bit for bit.
 """
 from __future__ import annotations
 
-import copy
-import pickle
 import traceback
 
 import numpy as np
@@ -24,19 +25,19 @@ from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from .parameters import H_MAX, MAX_BLADES, PARAMETERS, ParameterError, defaults
-from .rotor import JUNCTION, LOADS, OBSERVABLES, RotorModel
+from .fmi import InputError, contract, fourier, slave_state
 from .kinematics import HubMotion
+from .parameters import KEYS, start_values, validate
+from .rotor import OBSERVABLES, RotorModel
 
+H_MAX, MAX_BLADES = contract.H_MAX, contract.MAX_BLADES
 NCOEF = 1 + 2 * H_MAX
+SCALARS = (("rotor.thrust", "thrust"), ("rotor.inflow_induced", "inflow_induced"),
+           ("rotor.inflow_ratio", "inflow_ratio"), ("rotor.mu", "mu"),
+           ("rotor.azimuth", "azimuth"), ("periodic.residual", "residual"))
 
 
-def coefficient_names(base: str) -> list[str]:
-    return ([f"{base}.mean"] + [f"{base}.cos_{n}" for n in range(1, H_MAX + 1)]
-            + [f"{base}.sin_{n}" for n in range(1, H_MAX + 1)])
-
-
-class RotorSlave(Fmi2Slave):
+class RotorSlave(slave_state.SnapshotState, Fmi2Slave):
     author = "helicosim"
     description = ("helicosim rotor: N_b blades (rigid or finite-element) in the rotating frame, "
                    "quasi-steady aerodynamics, inflow model, driven by hub motion (Xiong & Yu)")
@@ -45,19 +46,19 @@ class RotorSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._s = {
             "mode": "periodic",
-            "params": defaults(),
+            "params": start_values(),
+            "given": set(),                 # parameters the host set
             "j_periodic": np.zeros((6, NCOEF)),
             "j_disp": np.zeros(6), "j_vel": np.zeros(6), "j_acc": np.zeros(6),
             "hub_periodic": np.zeros((6, NCOEF)),
             "hub": np.zeros(6),
             "blade_periodic": np.zeros((MAX_BLADES, len(OBSERVABLES), NCOEF)),
             "blade": np.zeros((MAX_BLADES, len(OBSERVABLES))),
-            "scalars": {"thrust": 0.0, "inflow_induced": 0.0, "inflow_ratio": 0.0, "mu": 0.0,
-                        "azimuth": 0.0, "residual": 0.0},
+            "scalars": {key: 0.0 for _, key in SCALARS},
             "newton_iterations": 0, "converged": False,
-            "model_state": None, "last_junction": None,
         }
         self._model = None
+        self._model_state = None            # a restored model state waiting for the model
         self._register()
 
     # -- variables --------------------------------------------------------------------
@@ -66,16 +67,17 @@ class RotorSlave(Fmi2Slave):
         P, I, O = Fmi2Causality.parameter, Fmi2Causality.input, Fmi2Causality.output
         fixed = Fmi2Variability.fixed
 
-        def param(name, kind):
-            cls = {"Real": Real, "Integer": Integer, "String": String}[kind]
-            self.register_variable(cls(name, causality=P, variability=fixed,
-                                       getter=lambda: s["params"][name],
-                                       setter=lambda v: s["params"].__setitem__(name, v)))
+        def set_param(name, v):
+            s["params"][name] = v
+            s["given"].add(name)
 
         self.register_variable(String("mode", causality=P, variability=fixed,
                                       getter=lambda: s["mode"], setter=lambda v: s.__setitem__("mode", v)))
-        for p in PARAMETERS:
-            param(p.name, p.kind)
+        for key in KEYS:
+            cls = {"Real": Real, "Integer": Integer, "String": String}[key.fmi_type]
+            self.register_variable(cls(key.path, causality=P, variability=fixed,
+                                       getter=lambda name=key.path: s["params"][name],
+                                       setter=lambda v, name=key.path: set_param(name, v)))
 
         def arr_in(name, arr, idx):
             self.register_variable(Real(name, causality=I, start=0.0,
@@ -86,28 +88,26 @@ class RotorSlave(Fmi2Slave):
             self.register_variable(Real(name, causality=O, initial=Fmi2Initial.exact, start=0.0,
                                         getter=lambda: float(arr[idx])))
 
-        for i, c in enumerate(JUNCTION):
-            for j, name in enumerate(coefficient_names(f"junction.periodic.{c}")):
+        for i, c in enumerate(contract.JUNCTION):
+            for j, name in enumerate(contract.slot_names(contract.junction_periodic(c))):
                 arr_in(name, s["j_periodic"], (i, j))
-        for key, arr in (("disp", "j_disp"), ("vel", "j_vel"), ("acc", "j_acc")):
-            for i, c in enumerate(JUNCTION):
-                arr_in(f"junction.{key}.{c}", s[arr], i)
-        for i, L in enumerate(LOADS):
-            for j, name in enumerate(coefficient_names(f"hub.periodic.{L}")):
+        for kind, arr in zip(contract.JUNCTION_KINDS, ("j_disp", "j_vel", "j_acc")):
+            for i, c in enumerate(contract.JUNCTION):
+                arr_in(f"junction.{kind}.{c}", s[arr], i)
+        for i, L in enumerate(contract.HUB_LOADS):
+            for j, name in enumerate(contract.slot_names(contract.hub_periodic(L))):
                 arr_out(name, s["hub_periodic"], (i, j))
-        for i, L in enumerate(LOADS):
+        for i, L in enumerate(contract.HUB_LOADS):
             arr_out(f"hub.{L}", s["hub"], i)
         for k in range(MAX_BLADES):
             for i, q in enumerate(OBSERVABLES):
-                for j, name in enumerate(coefficient_names(f"blade{k + 1}.periodic.{q}")):
+                for j, name in enumerate(contract.slot_names(contract.blade_periodic(k + 1, q))):
                     arr_out(name, s["blade_periodic"], (k, i, j))
         for k in range(MAX_BLADES):
             for i, q in enumerate(OBSERVABLES):
                 arr_out(f"blade{k + 1}.{q}", s["blade"], (k, i))
         sc = s["scalars"]
-        for name, key in (("rotor.thrust", "thrust"), ("rotor.inflow_induced", "inflow_induced"),
-                          ("rotor.inflow_ratio", "inflow_ratio"), ("rotor.mu", "mu"),
-                          ("rotor.azimuth", "azimuth"), ("periodic.residual", "residual")):
+        for name, key in SCALARS:
             self.register_variable(Real(name, causality=O, initial=Fmi2Initial.exact, start=0.0,
                                         getter=lambda key=key: float(sc[key])))
         self.register_variable(Integer("periodic.newton_iterations", causality=O, initial=Fmi2Initial.exact,
@@ -130,17 +130,28 @@ class RotorSlave(Fmi2Slave):
         self.log(message, status=Fmi2Status.error)
         raise RotorSlave._Failure(message)
 
+    def _parameters(self) -> dict:
+        """The parameters the host set; keys without a default take their documented start
+        value, derived ones are derived (parameters.validate)."""
+        s = self._s
+        given = {name: s["params"][name] for name in s["given"]}
+        for key in KEYS:
+            if key.default is None and key.path not in given and key.fmu_start is not None:
+                given[key.path] = key.fmu_start
+        return validate(given)
+
     def exit_initialization_mode(self):
         s = self._s
         self._init_error = None
         try:
-            if s["mode"] not in ("periodic", "transient"):
-                raise ParameterError("mode", f"must be 'periodic' or 'transient', got {s['mode']!r}")
-            self._model = RotorModel(s["params"])
-            if s["model_state"] is not None:
-                self._model.set_state(s["model_state"])
-        except ParameterError as exc:
-            self._init_error = f"bad parameter {exc}"
+            if s["mode"] not in contract.MODES:
+                raise InputError("rotor FMU", "mode", f"must be 'periodic' or 'transient', got {s['mode']!r}")
+            self._model = RotorModel(self._parameters())
+            if self._model_state is not None:
+                self._model.set_state(self._model_state)
+                self._model_state = None
+        except InputError as exc:
+            self._init_error = f"bad parameter {exc.key}: {exc.message}"
         except Exception as exc:
             self._init_error = f"rotor model construction failed: {exc}\n{traceback.format_exc()}"
         if self._init_error:
@@ -161,31 +172,19 @@ class RotorSlave(Fmi2Slave):
             self.log(f"rotor doStep at t={current_time:.6g} s failed: {exc}\n{traceback.format_exc()}",
                      status=Fmi2Status.error)
             return False
-        self._s["model_state"] = None
         return True
 
     def _periodic_step(self):
         s, m = self._s, self._model
-        N = m.N
-        J = s["j_periodic"]
-        junction = np.concatenate([J[:, :1], J[:, 1:N + 1], J[:, H_MAX + 1:H_MAX + 1 + N]], axis=1)
-        sol = m.solve_periodic(junction)
+        sol = m.solve_periodic(fourier.unpack(s["j_periodic"], m.N))
         s["newton_iterations"] = sol.nit
         s["converged"] = bool(sol.success)
         s["scalars"]["residual"] = float(sol.step_history[-1]) if sol.step_history else 0.0
         if not sol.success:
             self._fail(f"periodic rotor response: {sol.message}")
-        hp = s["hub_periodic"]
-        hp[:] = 0.0
-        for i, L in enumerate(LOADS):
-            mean, cos, sin = sol.hub_loads[L]
-            hp[i, 0], hp[i, 1:N + 1], hp[i, H_MAX + 1:H_MAX + 1 + N] = mean, cos, sin
-        bp = s["blade_periodic"]
-        bp[:] = 0.0
-        for k, blade in enumerate(sol.blades):
-            for i, q in enumerate(OBSERVABLES):
-                mean, cos, sin = blade[q]
-                bp[k, i, 0], bp[k, i, 1:N + 1], bp[k, i, H_MAX + 1:H_MAX + 1 + N] = mean, cos, sin
+        s["hub_periodic"][:] = fourier.pack(sol.hub_loads)
+        s["blade_periodic"][:] = 0.0
+        s["blade_periodic"][:m.nb] = fourier.pack(sol.blades)
         sc = s["scalars"]
         sc["thrust"], sc["inflow_induced"] = sol.thrust, sol.lambda_i
         sc["inflow_ratio"], sc["mu"] = sol.lambda_total, sol.mu
@@ -213,33 +212,13 @@ class RotorSlave(Fmi2Slave):
         sc["inflow_ratio"] = m.inflow.mu_z + out["lambda_i"]
         sc["mu"], sc["azimuth"] = m.mu, out["azimuth"]
 
-    # -- state --------------------------------------------------------------------------
-    def _get_fmu_state(self):
-        state = copy.deepcopy(self._s)
-        state["model_state"] = self._model.get_state() if self._model is not None else None
-        return state
+    # -- state: the model's own state rides beside the snapshot of self._s ----------------
+    def _extra_state(self):
+        return self._model.get_state() if self._model is not None else self._model_state
 
-    def _set_fmu_state(self, state):
+    def _restore_extra(self, model_state) -> None:
         # the model copies what it needs of its own state (set_state)
-        state = {k: (v if k == "model_state" else copy.deepcopy(v)) for k, v in state.items()}
-        model_state = state["model_state"]
-        for key, value in state.items():
-            if isinstance(value, np.ndarray):
-                self._s[key][...] = value      # keep the arrays the getters/setters hold
-            elif isinstance(value, dict) and key == "scalars":
-                self._s[key].update(value)
-            elif key == "params":
-                self._s[key].clear()
-                self._s[key].update(value)
-            else:
-                self._s[key] = value
         if self._model is not None and model_state is not None:
             self._model.set_state(model_state)
-
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(data: bytes):
-        return pickle.loads(data)
+        else:
+            self._model_state = model_state

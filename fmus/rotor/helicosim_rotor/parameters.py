@@ -1,186 +1,280 @@
-"""Rotor FMU parameters: one per scenario key under [rotor], [flight] and [solver].
+"""The rotor's parameter schema: every key under [rotor], [flight] and [solver], declared
+once (type, unit, default, range, meaning), with the cross-key rules and `validate`.
 
-Each parameter is named by its dotted scenario path and carries its FMI type,
-default (the start value in modelDescription.xml), unit and meaning. The master
-sets every parameter explicitly; the defaults serve FMI tools that do not.
-Lists are comma-separated Strings, tables JSON Strings (README.md ("FMU variables")).
+The rotor owns these keys. The master composes its scenario schema from them
+(helicosim/scenario.py) and validates a scenario with `validate` before any FMU is built;
+the rotor FMU declares one FMI parameter per key (name = dotted key, start = `Key.start`)
+and runs the same `validate` on what its host set. "Not given" is None in Python and
+"not set" through FMI: the slave passes only the parameters its host set, so derived
+defaults (km from km1 and km2, the hinge chain offsets, ...) are derived in both places.
+Lists travel through FMI as comma-separated Strings, tables as JSON Strings.
 """
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import dataclass
 
+from .fmi import InputError, contract, schema
 
-@dataclass(frozen=True)
-class Param:
-    name: str
-    kind: str          # "Real" | "Integer" | "String"
-    default: object
-    unit: str
-    doc: str
+Key, coerce, fill_defaults = schema.Key, schema.coerce, schema.fill_defaults
+at_least, between, nonnegative, positive = schema.at_least, schema.between, schema.nonnegative, schema.positive
+unique_items = schema.unique_items
 
-
-PARAMETERS: tuple[Param, ...] = (
-    Param("rotor.blades", "Integer", 3, "", "number of blades N_b (1..8)"),
-    Param("rotor.radius", "Real", 5.345, "m", "rotor radius R"),
-    Param("rotor.omega", "Real", 40.42, "rad/s", "rotor speed Omega"),
-    Param("rotor.root_cutout", "Real", 1.069, "m", "aerodynamic root cutout, from the shaft axis"),
-    Param("rotor.root.hinge_offset", "Real", 0.2, "m", "flap hinge offset e from the shaft axis"),
-    Param("rotor.root.locked", "String", "lag,pitch", "", "locked root DOFs, comma-separated from flap, lag, pitch"),
-    Param("rotor.root.flap_stiffness", "Real", 0.0, "N.m/rad", "flap hinge spring"),
-    Param("rotor.root.lag_stiffness", "Real", 0.0, "N.m/rad", "lag hinge spring"),
-    Param("rotor.root.pitch_stiffness", "Real", 0.0, "N.m/rad", "control-system (pitch) stiffness"),
-    Param("rotor.root.flap_damping", "Real", 0.0, "N.m.s/rad", "flap hinge damper"),
-    Param("rotor.root.lag_damping", "Real", 0.0, "N.m.s/rad", "lag damper"),
-    Param("rotor.root.pitch_damping", "Real", 0.0, "N.m.s/rad", "pitch-bearing damper"),
-    Param("rotor.blade.model", "String", "rigid", "", "blade structural model: rigid or elastic"),
-    Param("rotor.blade.chord", "Real", 0.35, "m", "blade chord c"),
-    Param("rotor.blade.twist", "Real", -0.2, "rad", "linear twist theta_tw per unit r/R"),
-    Param("rotor.blade.lift_slope", "Real", 5.73, "1/rad", "section lift-curve slope a"),
-    Param("rotor.blade.cd0", "Real", 0.01, "", "section profile drag coefficient"),
-    Param("rotor.blade.mass_per_length", "Real", 7.2, "kg/m", "blade mass per unit length"),
-    # elastic blade (issue 3; blade/config.py). "Not given" is encoded as 0 for the
-    # stiffnesses and -1 for the offsets and ka (their defaults are derived), "" for sections.
-    Param("rotor.blade.elements", "Integer", 8, "", "finite elements per blade (elastic)"),
-    Param("rotor.blade.gauss_points", "Integer", 5, "", "structural Gauss points per element"),
-    Param("rotor.blade.aero_points", "Integer", 6, "", "aerodynamic Gauss points per element"),
-    Param("rotor.blade.modes", "Integer", 0, "", "0: full finite-element blade; n > 0: n vacuum modes"),
-    Param("rotor.blade.EI_flap", "Real", 0.0, "N.m2", "flapwise bending stiffness (0: not given)"),
-    Param("rotor.blade.EI_lag", "Real", 0.0, "N.m2", "chordwise bending stiffness (0: not given)"),
-    Param("rotor.blade.GJ", "Real", 0.0, "N.m2", "torsional stiffness (0: not given)"),
-    Param("rotor.blade.EA", "Real", 0.0, "N", "axial stiffness (0: not given)"),
-    Param("rotor.blade.km", "Real", -1.0, "m", "polar mass radius of gyration (-1: from km1, km2)"),
-    Param("rotor.blade.km1", "Real", 0.0, "m", "flapwise principal mass radius of gyration"),
-    Param("rotor.blade.km2", "Real", 0.0, "m", "chordwise principal mass radius of gyration"),
-    Param("rotor.blade.ka", "Real", -1.0, "m", "polar radius of gyration of the modulus-weighted area (-1: = km)"),
-    Param("rotor.blade.cg_offset", "Real", 0.0, "m", "c.g. offset from the elastic axis, chordwise (+ leading edge)"),
-    Param("rotor.blade.cg_offset_normal", "Real", 0.0, "m", "c.g. offset, normal (+ up)"),
-    Param("rotor.blade.tc_offset", "Real", 0.0, "m", "tension-centre offset, chordwise"),
-    Param("rotor.blade.tc_offset_normal", "Real", 0.0, "m", "tension-centre offset, normal"),
-    Param("rotor.blade.sections", "String", "", "", "non-uniform section table (JSON list of rows; '' = uniform)"),
-    Param("rotor.root.lag_hinge_offset", "Real", -1.0, "m", "lag hinge position (-1: at the flap hinge)"),
-    Param("rotor.root.pitch_bearing_offset", "Real", -1.0, "m", "pitch bearing position (-1: at the lag hinge)"),
-    Param("rotor.root.attachment_offset", "Real", -1.0, "m", "blade attachment (-1: at the pitch bearing)"),
-    Param("rotor.root.precone", "Real", 0.0, "rad", "precone"),
-    Param("rotor.root.presweep", "Real", 0.0, "rad", "presweep (+ toward the leading edge)"),
-    Param("flight.theta0", "Real", 0.0, "rad", "collective pitch at r/R = flight.theta0_station"),
-    Param("flight.theta1c", "Real", 0.0, "rad", "lateral cyclic (cos psi) pitch"),
-    Param("flight.theta1s", "Real", 0.0, "rad", "longitudinal cyclic (sin psi) pitch"),
-    Param("flight.speed", "Real", 0.0, "m/s", "flight speed V_F"),
-    Param("flight.shaft_tilt", "Real", 0.0, "rad", "shaft forward tilt alpha_F (positive tilts the disk forward)"),
-    Param("flight.density", "Real", 1.225, "kg/m3", "air density (0 = vacuum)"),
-    Param("flight.theta0_station", "Real", 0.0, "", "r/R at which theta0 applies"),
-    Param("flight.inflow.model", "String", "uniform", "", "inflow model: fixed, uniform or drees"),
-    Param("flight.inflow.ratio", "Real", 0.0, "", "induced inflow ratio lambda_i for the fixed model"),
-    Param("solver.harmonics", "Integer", 7, "", "harmonics N exchanged and reported (2 N_b + 1 <= N <= 16)"),
-    Param("solver.steps_per_rev", "Integer", 64, "", "azimuth steps per revolution (collocation and time marching)"),
-    Param("solver.newton_tolerance", "Real", 1e-10, "", "periodic Newton: stop when the correction is below tol*(1+|q|)"),
-    Param("solver.newton_max_iterations", "Integer", 25, "", "periodic Newton iteration limit"),
-    Param("solver.newton_jacobian", "String", "reuse", "",
-          "periodic Newton matrix: reuse (chord steps while each cuts the residual below 0.3 of the last, "
-          "also across coupling iterations) or fresh (relinearize every iteration)"),
-)
-
-BY_NAME = {p.name: p for p in PARAMETERS}
+SOURCE = "rotor parameter"   # the `file` of an InputError raised without a caller's err()
 ROOT_DOFS = ("flap", "lag", "pitch")
-MAX_BLADES = 8
-H_MAX = 16
+SECTION_FIELDS = (
+    ("r", "m", "radial station from the shaft axis"),
+    ("mass_per_length", "kg/m", "mass per length"), ("EI_flap", "N m^2", "flap stiffness"),
+    ("EI_lag", "N m^2", "lag stiffness"), ("GJ", "N m^2", "torsional stiffness"),
+    ("EA", "N", "axial stiffness"), ("km", "m", "polar mass radius of gyration"),
+    ("km1", "m", "flapwise mass radius of gyration"),
+    ("km2", "m", "chordwise mass radius of gyration"),
+    ("ka", "m", "area radius of gyration"), ("cg_offset", "m", "c.g. offset"),
+    ("cg_offset_normal", "m", "c.g. offset, normal"), ("tc_offset", "m", "tension-centre offset"),
+    ("tc_offset_normal", "m", "tension-centre offset, normal"), ("chord", "m", "chord"),
+    ("twist", "rad", "built-in twist at the station"))
 
 
-class ParameterError(ValueError):
-    """A parameter value the model cannot use; str() is one line naming the parameter."""
+def _default_harmonics(values):
+    # N >= 2 N_b + 1 keeps the N_b/rev hub loads and the (N_b +- 1)/rev blade harmonics
+    # that feed them; at least 7 so one- and two-bladed rotors still resolve 3/rev.
+    return min(max(2 * values["rotor.blades"] + 1, 7), contract.H_MAX)
 
-    def __init__(self, name: str, message: str):
-        super().__init__(f"{name}: {message}")
-        self.name = name
+
+# Mass radii of gyration: any two of km1, km2, km, or km alone (thin section: km1 = 0).
+# km1 and km2 are derived before km (key order), from what was given.
+def _default_km1(v):
+    km, km2 = v.get("rotor.blade.km"), v.get("rotor.blade.km2")
+    if km is not None and km2 is not None:
+        return math.sqrt(max(km * km - km2 * km2, 0.0))
+    return 0.0
+
+
+def _default_km2(v):
+    km, km1 = v.get("rotor.blade.km"), v["rotor.blade.km1"]
+    if km is not None:
+        return math.sqrt(max(km * km - km1 * km1, 0.0))
+    return 0.0
+
+
+def _default_km(v):
+    km1, km2 = v["rotor.blade.km1"], v["rotor.blade.km2"]
+    return math.sqrt(km1 * km1 + km2 * km2)
+
+
+# AS350-class defaults. Sources: Eurocopter AS350 B2 data (R = 5.345 m, 3 blades,
+# Omega = 386 rpm = 40.42 rad/s as in the paper's examples, chord 0.35 m); blade mass
+# about 33.9 kg over 4.68 m -> 7.2 kg/m; twist about -12 deg over the span -> -0.2 rad
+# per unit r/R; NACA 0012-like section: lift slope 5.73/rad, cd0 0.01. The stiffnesses'
+# FMU start values are the shipped elastic blade's (scenarios/hover.toml).
+KEYS: tuple[Key, ...] = (
+    # [rotor]
+    Key("rotor.blades", "integer", "", 3, "number of blades N_b",
+        check=between(1, contract.MAX_BLADES)),
+    Key("rotor.radius", "real", "m", 5.345, "rotor radius R", check=positive),
+    Key("rotor.omega", "real", "rad/s", 40.42, "rotor speed Omega (> 0 for `cosim run`)",
+        check=nonnegative),
+    Key("rotor.root_cutout", "real", "m", lambda v: 0.2 * v["rotor.radius"],
+        "radius where the aerodynamic span starts (from the shaft axis; aerodynamics only)",
+        check=nonnegative, default_doc="0.2 R (1.069)"),
+    # [rotor.root]
+    Key("rotor.root.hinge_offset", "real", "m", 0.2, "flap hinge offset e from the shaft axis",
+        check=nonnegative),
+    Key("rotor.root.locked", "string-list", "", ("lag", "pitch"),
+        "root DOFs held fixed, drawn from `flap`, `lag`, `pitch`",
+        choices=ROOT_DOFS, check=unique_items),
+    Key("rotor.root.flap_stiffness", "real", "N m/rad", 0.0, "flap hinge spring", check=nonnegative),
+    Key("rotor.root.lag_stiffness", "real", "N m/rad", 0.0, "lag hinge spring", check=nonnegative),
+    Key("rotor.root.pitch_stiffness", "real", "N m/rad", 0.0,
+        "pitch bearing spring (control-system stiffness)", check=nonnegative),
+    Key("rotor.root.flap_damping", "real", "N m s/rad", 0.0, "flap hinge damper", check=nonnegative),
+    Key("rotor.root.lag_damping", "real", "N m s/rad", 0.0, "lag damper", check=nonnegative),
+    Key("rotor.root.pitch_damping", "real", "N m s/rad", 0.0, "pitch bearing damper",
+        check=nonnegative),
+    # [rotor.blade]
+    Key("rotor.blade.model", "string", "", "rigid", "blade structural model",
+        choices=("rigid", "elastic")),
+    Key("rotor.blade.chord", "real", "m", 0.35, "blade chord c", check=positive),
+    Key("rotor.blade.twist", "real", "rad", -0.2,
+        "linear twist theta_tw per unit r/R: theta = theta0 + theta_tw (r/R - theta0_station) + cyclic"),
+    Key("rotor.blade.lift_slope", "real", "1/rad", 5.73, "section lift-curve slope a",
+        check=nonnegative),
+    Key("rotor.blade.cd0", "real", "", 0.01, "section profile drag coefficient", check=nonnegative),
+    Key("rotor.blade.mass_per_length", "real", "kg/m", 7.2, "blade mass per unit length m",
+        check=positive),
+    # elastic blade (docs/elastic-blade.md)
+    Key("rotor.blade.elements", "integer", "", 8, "finite elements per blade (elastic)",
+        check=between(1, 64)),
+    Key("rotor.blade.gauss_points", "integer", "", 5, "structural Gauss points per element",
+        check=between(2, 10)),
+    Key("rotor.blade.aero_points", "integer", "", 6, "aerodynamic Gauss points per element",
+        check=between(1, 40)),
+    Key("rotor.blade.modes", "integer", "", 0,
+        "0: full finite-element blade; n > 0: reduced to n vacuum modes (generalized coordinates)",
+        check=between(0, 200)),
+    Key("rotor.blade.EI_flap", "real", "N m^2", None, "flapwise bending stiffness (elastic: required "
+        "unless every section row gives it)", check=positive, fmu_start=2.5e4),
+    Key("rotor.blade.EI_lag", "real", "N m^2", None, "chordwise bending stiffness", check=positive,
+        fmu_start=4.0e5),
+    Key("rotor.blade.GJ", "real", "N m^2", None, "torsional stiffness", check=positive,
+        fmu_start=2.5e4),
+    Key("rotor.blade.EA", "real", "N", None, "axial stiffness", check=positive, fmu_start=1.0e8),
+    Key("rotor.blade.km1", "real", "m", _default_km1, "flapwise principal mass radius of gyration",
+        check=nonnegative, default_doc="0.0 (sqrt(km^2 - km2^2) when km and km2 are given)"),
+    Key("rotor.blade.km2", "real", "m", _default_km2, "chordwise principal mass radius of gyration",
+        check=nonnegative, default_doc="0.0 (sqrt(km^2 - km1^2) when km is given)"),
+    Key("rotor.blade.km", "real", "m", _default_km, "polar mass radius of gyration about the c.g. "
+        "(given alone it means km2 = km, km1 = 0)", check=nonnegative,
+        default_doc="sqrt(km1^2 + km2^2)"),
+    Key("rotor.blade.ka", "real", "m", lambda v: v["rotor.blade.km"],
+        "polar radius of gyration of the modulus-weighted area", check=nonnegative,
+        default_doc="km"),
+    Key("rotor.blade.cg_offset", "real", "m", 0.0,
+        "c.g. offset from the elastic axis, chordwise (+ toward the leading edge)"),
+    Key("rotor.blade.cg_offset_normal", "real", "m", 0.0, "c.g. offset, normal to the chord (+ up)"),
+    Key("rotor.blade.tc_offset", "real", "m", 0.0, "tension-centre offset, chordwise"),
+    Key("rotor.blade.tc_offset_normal", "real", "m", 0.0, "tension-centre offset, normal"),
+    Key("rotor.blade.sections", "tables", "", None,
+        "`[[rotor.blade.sections]]` rows: `r` (m from the shaft axis, increasing) and any of the "
+        "section properties (a property a row omits comes from the uniform key if given); linear "
+        "interpolation, constant outside",
+        fields=tuple(Key(f, "real", u, None, d) for f, u, d in SECTION_FIELDS)),
+    Key("rotor.root.lag_hinge_offset", "real", "m", lambda v: v["rotor.root.hinge_offset"],
+        "lag hinge position from the shaft axis", check=nonnegative, default_doc="the flap hinge's"),
+    Key("rotor.root.pitch_bearing_offset", "real", "m", lambda v: v["rotor.root.lag_hinge_offset"],
+        "pitch bearing position", check=nonnegative, default_doc="the lag hinge's"),
+    Key("rotor.root.attachment_offset", "real", "m", lambda v: v["rotor.root.pitch_bearing_offset"],
+        "blade attachment, start of the elastic blade", check=nonnegative,
+        default_doc="the pitch bearing's"),
+    Key("rotor.root.precone", "real", "rad", 0.0, "precone (flap sense)"),
+    Key("rotor.root.presweep", "real", "rad", 0.0, "presweep (+ toward the leading edge)"),
+    # [flight]
+    Key("flight.theta0", "real", "rad", 0.0, "collective pitch (at r/R = `theta0_station`)"),
+    Key("flight.theta1c", "real", "rad", 0.0, "lateral cyclic (cos psi coefficient of pitch)"),
+    Key("flight.theta1s", "real", "rad", 0.0, "longitudinal cyclic (sin psi coefficient of pitch)"),
+    Key("flight.speed", "real", "m/s", 0.0, "flight speed V_F", check=nonnegative),
+    Key("flight.shaft_tilt", "real", "rad", 0.0, "shaft tilt alpha_F, positive tilts the disk forward"),
+    Key("flight.density", "real", "kg/m^3", 1.225, "air density rho (0 = vacuum)", check=nonnegative),
+    Key("flight.theta0_station", "real", "", 0.0,
+        "r/R at which theta0 applies (0: the axis, as in Johnson; 0.75: theta_.75)",
+        check=between(0.0, 1.0)),
+    Key("flight.inflow.model", "string", "", "uniform", "induced inflow model",
+        choices=("fixed", "uniform", "drees")),
+    Key("flight.inflow.ratio", "real", "", 0.0, "induced inflow ratio lambda_i for `fixed`"),
+    # [solver]
+    Key("solver.harmonics", "integer", "", _default_harmonics,
+        f"harmonics N of the periodic exchange; 2 N_b + 1 <= N <= {contract.H_MAX}",
+        check=between(1, contract.H_MAX), default_doc="max(2 N_b + 1, 7), at most 16"),
+    Key("solver.steps_per_rev", "integer", "", 64,
+        "azimuth steps per revolution (rotor quadrature, MCAP samples); > 2 N", check=at_least(1)),
+    Key("solver.newton_tolerance", "real", "", 1e-10,
+        "rotor periodic Newton (quasi-linearization) tolerance", check=positive),
+    Key("solver.newton_max_iterations", "integer", "", 25, "rotor periodic Newton iteration limit",
+        check=at_least(1)),
+    Key("solver.newton_jacobian", "string", "", "reuse",
+        "rotor periodic Newton matrix. `reuse`: keep the last linearization for chord steps while "
+        "each cuts the residual below 0.3 of the last, also across coupling iterations (the converged "
+        "answer is the same); `fresh`: relinearize at every iteration (pure Newton, quadratic convergence)",
+        choices=("reuse", "fresh")),
+)
+BY_NAME: dict[str, Key] = {k.path: k for k in KEYS}
+
+
+# --------------------------------------------------------------------------- cross-key rules
+
+def _rule_hinge(v, err):
+    if v["rotor.root.hinge_offset"] >= v["rotor.radius"]:
+        err("rotor.root.hinge_offset", "must be less than rotor.radius "
+            f"({v['rotor.root.hinge_offset']} >= {v['rotor.radius']})")
+
+
+def _rule_cutout(v, err):
+    if v["rotor.root_cutout"] >= v["rotor.radius"]:
+        err("rotor.root_cutout", "must be less than rotor.radius "
+            f"({v['rotor.root_cutout']} >= {v['rotor.radius']})")
+
+
+def _rule_harmonics(v, err):
+    n, nb, hmax = v["solver.harmonics"], v["rotor.blades"], contract.H_MAX
+    if n < 2 * nb + 1:
+        err("solver.harmonics", f"must be >= 2*rotor.blades+1 = {2 * nb + 1} (got {n}); "
+            f"at most {hmax} harmonics exist, so at most {(hmax - 1) // 2} blades")
+
+
+def _rule_steps(v, err):
+    if v["solver.steps_per_rev"] <= 2 * v["solver.harmonics"]:
+        err("solver.steps_per_rev", f"must be > 2*solver.harmonics = {2 * v['solver.harmonics']}"
+            f" (got {v['solver.steps_per_rev']})")
+
+
+def _rule_rigid_blade_locks(v, err):
+    # the rigid blade has only the flap DOF
+    if v["rotor.blade.model"] == "rigid":
+        missing = [q for q in ("lag", "pitch") if q not in v["rotor.root.locked"]]
+        if missing:
+            err("rotor.root.locked", f"the rigid blade model needs lag and pitch locked (add {missing})")
+
+
+def _rule_gyration(v, err):
+    km, km1, km2 = v["rotor.blade.km"], v["rotor.blade.km1"], v["rotor.blade.km2"]
+    if abs(km * km - km1 * km1 - km2 * km2) > 1e-9 * max(km * km, 1e-30):
+        err("rotor.blade.km", f"km^2 must equal km1^2 + km2^2 (km = {km}, km1 = {km1}, km2 = {km2})")
+
+
+def _rule_elastic_blade(v, err):
+    """The finite-element blade's description (sections, hinge chain) is built here, so a bad
+    elastic blade is reported before any FMU is built."""
+    if v["rotor.blade.model"] != "elastic":
+        return
+    from .blade.config import root_from_params, sections_from_params
+    try:
+        root_from_params(v)
+        sections_from_params(v)
+    except InputError as exc:
+        err(exc.key, exc.message)
+
+
+RULES = (_rule_hinge, _rule_cutout, _rule_harmonics, _rule_steps, _rule_rigid_blade_locks,
+         _rule_gyration, _rule_elastic_blade)
+
+
+def _raise(key, message):
+    raise InputError(SOURCE, key, message)
+
+
+def validate(values: dict, err=None) -> dict:
+    """Check a (partial) rotor parameter dict and complete it with the defaults.
+
+    Keys absent or None are "not given" and take their default (constant or derived);
+    values may be Python values or their FMI encoding (comma-separated lists, JSON
+    tables). Returns every key of KEYS, in key order, lists as tuples, tables as tuples
+    of dicts (None: no table). Problems call `err(key, message)`, which must raise
+    (default: InputError("rotor parameter", key, message)).
+    """
+    err = err or _raise
+    given = {}
+    for name, value in values.items():
+        key = BY_NAME.get(name)
+        if key is None:
+            err(name, "unknown rotor parameter")
+        if value is not None:
+            value = coerce(key, value, err)
+        if value is not None:
+            given[name] = value
+    out = fill_defaults(KEYS, given, err)
+    for rule in RULES:
+        rule(out, err)
+    return out
 
 
 def defaults() -> dict:
-    return {p.name: p.default for p in PARAMETERS}
+    """The keys with a constant default, at that default (Python values): a parameter dict
+    in which everything derived or optional is left "not given"."""
+    return {k.path: k.default for k in KEYS if k.default is not None and not callable(k.default)}
 
 
-def validate(values: dict) -> dict:
-    """Check and normalize a complete parameter dict; raise ParameterError on the first problem."""
-    v = dict(values)
-    for p in PARAMETERS:
-        x = v.get(p.name, p.default)
-        if p.kind == "Real":
-            try:
-                x = float(x)
-            except (TypeError, ValueError):
-                raise ParameterError(p.name, f"expected a number, got {x!r}") from None
-            if not math.isfinite(x):
-                raise ParameterError(p.name, f"must be finite, got {x!r}")
-        elif p.kind == "Integer":
-            if isinstance(x, bool) or int(x) != x:
-                raise ParameterError(p.name, f"expected an integer, got {x!r}")
-            x = int(x)
-        v[p.name] = x
-
-    def positive(name):
-        if not v[name] > 0:
-            raise ParameterError(name, f"must be > 0, got {v[name]!r}")
-
-    def nonneg(name):
-        if not v[name] >= 0:
-            raise ParameterError(name, f"must be >= 0, got {v[name]!r}")
-
-    if not 1 <= v["rotor.blades"] <= MAX_BLADES:
-        raise ParameterError("rotor.blades", f"must be between 1 and {MAX_BLADES}, got {v['rotor.blades']}")
-    for name in ("rotor.radius", "rotor.omega", "rotor.blade.chord", "rotor.blade.mass_per_length"):
-        positive(name)
-    for name in ("rotor.root_cutout", "rotor.root.hinge_offset", "flight.density", "flight.speed",
-                 "rotor.root.flap_stiffness", "rotor.root.lag_stiffness", "rotor.root.pitch_stiffness",
-                 "rotor.root.flap_damping", "rotor.root.lag_damping", "rotor.root.pitch_damping",
-                 "rotor.blade.cd0"):
-        nonneg(name)
-    if v["rotor.root.hinge_offset"] >= v["rotor.radius"]:
-        raise ParameterError("rotor.root.hinge_offset", "must be smaller than rotor.radius")
-    if v["rotor.root_cutout"] >= v["rotor.radius"]:
-        raise ParameterError("rotor.root_cutout", "must be smaller than rotor.radius")
-    locked = v["rotor.root.locked"]
-    if isinstance(locked, str):
-        locked = [s.strip() for s in locked.split(",") if s.strip()]
-    bad = [s for s in locked if s not in ROOT_DOFS]
-    if bad:
-        raise ParameterError("rotor.root.locked", f"unknown root DOF {bad[0]!r} (use flap, lag, pitch)")
-    v["rotor.root.locked"] = tuple(dict.fromkeys(locked))
-    if v["rotor.blade.model"] not in ("rigid", "elastic"):
-        raise ParameterError("rotor.blade.model", f"must be 'rigid' or 'elastic', got {v['rotor.blade.model']!r}")
-    if v["rotor.blade.model"] == "rigid":
-        for dof in ("lag", "pitch"):
-            if dof not in v["rotor.root.locked"]:
-                raise ParameterError("rotor.root.locked", f"the rigid blade needs {dof} locked")
-    if v["flight.inflow.model"] not in ("fixed", "uniform", "drees"):
-        raise ParameterError("flight.inflow.model", f"must be fixed, uniform or drees, got {v['flight.inflow.model']!r}")
-    # elastic-blade encodings of "not given" -> absent (blade/config.py derives the default)
-    for name in ("rotor.blade.EI_flap", "rotor.blade.EI_lag", "rotor.blade.GJ", "rotor.blade.EA"):
-        if v[name] == 0.0:
-            v[name] = None
-    for name in ("rotor.blade.km", "rotor.blade.ka", "rotor.root.lag_hinge_offset", "rotor.root.pitch_bearing_offset",
-                 "rotor.root.attachment_offset"):
-        if v[name] < 0.0:
-            v[name] = None
-    sections = v["rotor.blade.sections"]
-    if isinstance(sections, str):
-        if sections.strip():
-            try:
-                sections = json.loads(sections)
-            except json.JSONDecodeError as exc:
-                raise ParameterError("rotor.blade.sections", f"not valid JSON: {exc}") from None
-        else:
-            sections = None
-    v["rotor.blade.sections"] = sections
-    N = v["solver.harmonics"]
-    if not 1 <= N <= H_MAX:
-        raise ParameterError("solver.harmonics", f"must be between 1 and {H_MAX}, got {N}")
-    if v["solver.steps_per_rev"] <= 2 * N:
-        raise ParameterError("solver.steps_per_rev", f"must exceed 2*solver.harmonics = {2 * N}")
-    positive("solver.newton_tolerance")
-    if v["solver.newton_max_iterations"] < 1:
-        raise ParameterError("solver.newton_max_iterations", "must be >= 1")
-    if v["solver.newton_jacobian"] not in ("reuse", "fresh"):
-        raise ParameterError("solver.newton_jacobian",
-                             f"must be 'reuse' or 'fresh', got {v['solver.newton_jacobian']!r}")
-    return v
+def start_values() -> dict:
+    """The rotor FMU's start value of every parameter (FMI-encoded): the defaults, derived
+    ones derived from the others' defaults, and `fmu_start` where a key has no default."""
+    v = validate({})
+    out = {k.path: schema.encode(k.fmu_start if v[k.path] is None else v[k.path]) for k in KEYS}
+    return {name: "" if value is None else value for name, value in out.items()}  # no table: ""

@@ -19,19 +19,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import complex_step, harmonics
+from .fmi import contract, fourier
 from .aero.quasi_steady import Airfoil
 from .blade.base import BladeEnvironment, Controls, RotorContext
 from .blade.rigid import RigidBlade
 from .inflow import InflowModel
 from .kinematics import HubMotion, frame_kinematics
-from .parameters import H_MAX, MAX_BLADES, ParameterError, validate
+from .parameters import validate
 from .periodic import PeriodicProblem, solve_periodic
 from .transient import GeneralizedAlpha
 
-JUNCTION = ("x", "y", "z", "rx", "ry", "rz")
-LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-OBSERVABLES = ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag",
-               "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist")
+OBSERVABLES = contract.BLADE_QUANTITIES
 
 
 def build_blade(p: dict):
@@ -43,12 +41,8 @@ def build_blade(p: dict):
                           flap_stiffness=p["rotor.root.flap_stiffness"],
                           flap_damping=p["rotor.root.flap_damping"],
                           flap_locked="flap" in locked, root_cutout=p["rotor.root_cutout"])
-    from .blade.elastic import ElasticBlade   # issue 3
-    from .blade.section import BladeInputError
-    try:
-        return ElasticBlade.from_parameters(p)
-    except BladeInputError as exc:
-        raise ParameterError(getattr(exc, "key", "rotor.blade"), getattr(exc, "message", str(exc))) from None
+    from .blade.elastic import ElasticBlade
+    return ElasticBlade.from_parameters(p)       # bad input raises InputError
 
 
 @dataclass
@@ -58,8 +52,8 @@ class PeriodicSolution:
     message: str
     nit: int
     step_history: list
-    hub_loads: dict          # name -> (mean, cos[N], sin[N]) in R0
-    blades: list             # per blade: name -> (mean, cos, sin), functions of blade 1's azimuth
+    hub_loads: np.ndarray    # (6, 2N+1) coefficients in R0, contract.HUB_LOADS order
+    blades: np.ndarray       # (N_b, len(OBSERVABLES), 2N+1), functions of blade 1's azimuth
     thrust: float            # period-mean aerodynamic thrust [N]
     lambda_i: float          # mean induced inflow ratio
     lambda_total: float
@@ -215,12 +209,8 @@ class RotorModel:
         _, thrust = self.blade.residual(res.q, res.qd, res.qdd, env_real)
         obs = self._observables(res.q, res.qd, res.qdd, env_real)             # (nb, nt)
         N = self.N
-        hub_loads = {}
-        for i, name in enumerate(LOADS):
-            hub_loads[name] = harmonics.coefficients(hub_samples[:, i], N)
-        blades = []
-        for k in range(nb):
-            blades.append({name: harmonics.coefficients(obs[name][k], N) for name in OBSERVABLES})
+        hub_loads = fourier.from_samples(hub_samples, N, axis=0)                # (6, 2N+1)
+        blades = fourier.from_samples(np.stack([obs[q] for q in OBSERVABLES], axis=1), N)  # (nb, nq, 2N+1)
         lam = float(np.real(res.lambda0))
         return PeriodicSolution(
             success=res.success, message=res.message, nit=res.nit, step_history=res.step_history,
@@ -336,4 +326,4 @@ class RotorModel:
         self._linearization = dict(state.get("linearization", {}))
 
 
-__all__ = ["RotorModel", "PeriodicSolution", "JUNCTION", "LOADS", "OBSERVABLES", "MAX_BLADES", "H_MAX"]
+__all__ = ["RotorModel", "PeriodicSolution", "OBSERVABLES"]

@@ -11,7 +11,8 @@ import json
 import numpy as np
 
 from .element import RootGeometry
-from .section import PROPERTY_KEYS, BladeInputError, BladeSections, _num
+from ..fmi import InputError
+from .section import PROPERTY_KEYS, SOURCE, BladeSections, _num
 from .structure import ROOT_NAMES, BladeStructure, RootConfig
 
 DEFAULT_ELEMENTS = 8
@@ -23,7 +24,7 @@ def _get(params, key, default=None, required=False):
     if key in params and params[key] is not None:
         return params[key]
     if required:
-        raise BladeInputError(key, "missing")
+        raise InputError(SOURCE, key, "missing")
     return default
 
 
@@ -36,10 +37,10 @@ def parse_locked(value, key="rotor.root.locked"):
     elif isinstance(value, (list, tuple)):
         items = list(value)
     else:
-        raise BladeInputError(key, f"expected a list of {ROOT_NAMES}, got {value!r}")
+        raise InputError(SOURCE, key, f"expected a list of {ROOT_NAMES}, got {value!r}")
     for it in items:
         if it not in ROOT_NAMES:
-            raise BladeInputError(key, f"unknown root DOF {it!r} (expected one of {', '.join(ROOT_NAMES)})")
+            raise InputError(SOURCE, key, f"unknown root DOF {it!r} (expected one of {', '.join(ROOT_NAMES)})")
     return tuple(dict.fromkeys(items))
 
 
@@ -50,11 +51,11 @@ def root_from_params(params) -> RootConfig:
     pit = _num("rotor.root.pitch_bearing_offset", _get(params, "rotor.root.pitch_bearing_offset", lag))
     att = _num("rotor.root.attachment_offset", _get(params, "rotor.root.attachment_offset", pit))
     if e < 0:
-        raise BladeInputError("rotor.root.hinge_offset", f"must be >= 0, got {e}")
+        raise InputError(SOURCE, "rotor.root.hinge_offset", f"must be >= 0, got {e}")
     for key, lo, hi in (("rotor.root.lag_hinge_offset", e, lag), ("rotor.root.pitch_bearing_offset", lag, pit),
                         ("rotor.root.attachment_offset", pit, att)):
         if hi < lo:
-            raise BladeInputError(key, f"must not lie inboard of the previous hinge ({hi} < {lo})")
+            raise InputError(SOURCE, key, f"must not lie inboard of the previous hinge ({hi} < {lo})")
     geom = RootGeometry(b0=e, d0=lag - e, a0=pit - lag, s0=att - pit,
                         precone=_num("rotor.root.precone", _get(params, "rotor.root.precone", 0.0)),
                         presweep=_num("rotor.root.presweep", _get(params, "rotor.root.presweep", 0.0)))
@@ -63,7 +64,7 @@ def root_from_params(params) -> RootConfig:
         k = _num(f"rotor.root.{n}_stiffness", _get(params, f"rotor.root.{n}_stiffness", 0.0))
         c = _num(f"rotor.root.{n}_damping", _get(params, f"rotor.root.{n}_damping", 0.0))
         if k < 0 or c < 0:
-            raise BladeInputError(f"rotor.root.{n}_{'stiffness' if k < 0 else 'damping'}", "must be >= 0")
+            raise InputError(SOURCE, f"rotor.root.{n}_{'stiffness' if k < 0 else 'damping'}", "must be >= 0")
         stiff.append(k)
         damp.append(c)
     return RootConfig(geometry=geom, locked=parse_locked(_get(params, "rotor.root.locked")),
@@ -73,14 +74,14 @@ def root_from_params(params) -> RootConfig:
 def sections_from_params(params) -> BladeSections:
     radius = _num("rotor.radius", _get(params, "rotor.radius", required=True))
     if radius <= 0:
-        raise BladeInputError("rotor.radius", f"must be > 0, got {radius}")
+        raise InputError(SOURCE, "rotor.radius", f"must be > 0, got {radius}")
     uniform = {k: _get(params, f"rotor.blade.{k}") for k in UNIFORM_KEYS}
     rows = _get(params, "rotor.blade.sections")
     if isinstance(rows, str):
         try:
             rows = json.loads(rows) if rows.strip() else None
         except json.JSONDecodeError as exc:
-            raise BladeInputError("rotor.blade.sections", f"not valid JSON ({exc.msg})") from None
+            raise InputError(SOURCE, "rotor.blade.sections", f"not valid JSON ({exc.msg})") from None
     if rows:
         return BladeSections.table(rows, radius=radius, defaults=uniform)
     return BladeSections.uniform(radius=radius, twist=_get(params, "rotor.blade.twist", 0.0),
@@ -93,18 +94,15 @@ def sections_from_params(params) -> BladeSections:
 def _missing_uniform(uniform):
     for k in ("mass_per_length", "EI_flap", "EI_lag", "GJ", "EA"):
         if uniform.get(k) is None:
-            raise BladeInputError(f"rotor.blade.{k}", "missing (or give [[rotor.blade.sections]])")
+            raise InputError(SOURCE, f"rotor.blade.{k}", "missing (or give [[rotor.blade.sections]])")
     return {}
 
 
 def structure_from_params(params) -> BladeStructure:
     radius = _num("rotor.radius", _get(params, "rotor.radius", required=True))
+    # the ranges of elements and gauss_points are checked once, by the rotor's schema
     n = _get(params, "rotor.blade.elements", DEFAULT_ELEMENTS)
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer, float)) or int(n) != n or n < 1:
-        raise BladeInputError("rotor.blade.elements", f"must be an integer >= 1, got {n!r}")
     g = _get(params, "rotor.blade.gauss_points", DEFAULT_GAUSS)
-    if isinstance(g, bool) or int(g) != g or not 2 <= int(g) <= 12:
-        raise BladeInputError("rotor.blade.gauss_points", f"must be an integer in 2..12, got {g!r}")
     return BladeStructure(sections_from_params(params), radius, root_from_params(params),
                           elements=int(n), gauss=int(g))
 

@@ -42,7 +42,8 @@ from .config import collective_pitch, structure_from_params
 from .element import (chain_points, elastic_forces, inertial_density, inertial_mass_density, inertial_resultants,
                       interpolation_matrices,
                       local_variables, point_tangents, project, root_kinematics, section_kinematics)
-from .section import BladeInputError
+from ..fmi import InputError
+from .section import SOURCE
 from .structure import BladeStructure
 
 ROOT_DOF_NAMES = ("flap", "lag", "pitch")
@@ -82,15 +83,14 @@ class ElasticBlade:
     @classmethod
     def from_parameters(cls, p: dict) -> "ElasticBlade":
         st = structure_from_params(p)
+        # parameter ranges are checked once, by the rotor's schema (parameters.py)
         n_aero = p.get("rotor.blade.aero_points", DEFAULT_AERO_POINTS)
-        if isinstance(n_aero, bool) or int(n_aero) != n_aero or not 1 <= int(n_aero) <= 64:
-            raise BladeInputError("rotor.blade.aero_points", f"must be an integer in 1..64, got {n_aero!r}")
         blade = cls(st, chord=float(p.get("rotor.blade.chord", 0.0) or 0.0),
                     root_cutout=float(p.get("rotor.root_cutout", 0.0) or 0.0), aero_points=int(n_aero))
         blade.omega_hint = float(p.get("rotor.omega", 0.0) or 0.0) or None
         n_modes = p.get("rotor.blade.modes", 0)
         if isinstance(n_modes, bool) or int(n_modes) != n_modes or not 0 <= int(n_modes) <= blade.ndof:
-            raise BladeInputError("rotor.blade.modes", f"must be an integer in 0..{blade.ndof}, got {n_modes!r}")
+            raise InputError(SOURCE, "rotor.blade.modes", f"must be an integer in 0..{blade.ndof}, got {n_modes!r}")
         if int(n_modes) > 0:
             from .modal import ModalElasticBlade
             return ModalElasticBlade(blade, int(n_modes), float(p.get("rotor.omega", 0.0)),

@@ -28,18 +28,16 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..fmi import InputError
+
 PROPERTY_KEYS = ("mass_per_length", "EI_flap", "EI_lag", "GJ", "EA", "km", "km1", "km2", "ka",
                  "cg_offset", "cg_offset_normal", "tc_offset", "tc_offset_normal", "chord", "twist")
 POSITIVE = ("mass_per_length", "EI_flap", "EI_lag", "GJ", "EA")
 NONNEGATIVE = ("km", "km1", "km2", "ka", "chord")
 
 
-class BladeInputError(ValueError):
-    """Bad blade/root input: `key` names the scenario key (table entry), `message` the problem."""
-
-    def __init__(self, key: str, message: str, file: str | None = None):
-        self.key, self.message, self.file = key, message, file
-        super().__init__(f"{file + ': ' if file else ''}{key}: {message}")
+# bad blade/root input is an InputError naming the rotor parameter (table entry) at fault
+SOURCE = "rotor parameter"
 
 
 @dataclass
@@ -72,9 +70,9 @@ def _num(key, value):
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise BladeInputError(key, f"expected a number, got {value!r}") from None
+        raise InputError(SOURCE, key, f"expected a number, got {value!r}") from None
     if not np.isfinite(v):
-        raise BladeInputError(key, f"must be finite, got {value!r}")
+        raise InputError(SOURCE, key, f"must be finite, got {value!r}")
     return v
 
 
@@ -111,18 +109,18 @@ class BladeSections:
         """rows: list of dicts with `r` and properties; a property missing from a row
         is taken from `defaults` (the uniform scalars) if given there, else it is an error."""
         if not isinstance(rows, (list, tuple)) or len(rows) == 0:
-            raise BladeInputError(prefix, "must be a non-empty list of tables")
+            raise InputError(SOURCE, prefix, "must be a non-empty list of tables")
         defaults = dict(defaults or {})
         rs, done = [], []
         for i, row in enumerate(rows):
             key = f"{prefix}[{i}]"
             if not isinstance(row, dict):
-                raise BladeInputError(key, "must be a table")
+                raise InputError(SOURCE, key, "must be a table")
             unknown = set(row) - set(PROPERTY_KEYS) - {"r"}
             if unknown:
-                raise BladeInputError(f"{key}.{sorted(unknown)[0]}", "unknown key")
+                raise InputError(SOURCE, f"{key}.{sorted(unknown)[0]}", "unknown key")
             if "r" not in row:
-                raise BladeInputError(f"{key}.r", "missing radial station")
+                raise InputError(SOURCE, f"{key}.r", "missing radial station")
             rs.append(_num(f"{key}.r", row["r"]))
             merged = {k: v for k, v in defaults.items() if k in PROPERTY_KEYS and v is not None}
             merged.update(row)
@@ -131,7 +129,7 @@ class BladeSections:
             done.append(cls._complete_row(merged, key))
         rs = np.array(rs)
         if np.any(np.diff(rs) <= 0):
-            raise BladeInputError(prefix, "stations r must be strictly increasing")
+            raise InputError(SOURCE, prefix, "stations r must be strictly increasing")
         values = {k: np.array([d[k] for d in done]) for k in done[0]}
         return cls(rs, values, twist_rate=None, radius=_num("rotor.radius", radius))
 
@@ -140,15 +138,15 @@ class BladeSections:
         out = {}
         for k in POSITIVE:
             if k not in row:
-                raise BladeInputError(f"{prefix}.{k}", "missing")
+                raise InputError(SOURCE, f"{prefix}.{k}", "missing")
             out[k] = _num(f"{prefix}.{k}", row[k])
             if out[k] <= 0:
-                raise BladeInputError(f"{prefix}.{k}", f"must be > 0, got {row[k]!r}")
+                raise InputError(SOURCE, f"{prefix}.{k}", f"must be > 0, got {row[k]!r}")
         for k in NONNEGATIVE:
             if k in row:
                 v = _num(f"{prefix}.{k}", row[k])
                 if v < 0:
-                    raise BladeInputError(f"{prefix}.{k}", f"must be >= 0, got {row[k]!r}")
+                    raise InputError(SOURCE, f"{prefix}.{k}", f"must be >= 0, got {row[k]!r}")
                 out[k] = v
         for k in ("cg_offset", "cg_offset_normal", "tc_offset", "tc_offset_normal", "twist"):
             out[k] = _num(f"{prefix}.{k}", row.get(k, 0.0))
@@ -158,16 +156,16 @@ class BladeSections:
             km1, km2 = 0.0, (km or 0.0)
         elif km is not None and km1 is None:
             if km2 > km:
-                raise BladeInputError(f"{prefix}.km2", "must not exceed km")
+                raise InputError(SOURCE, f"{prefix}.km2", "must not exceed km")
             km1 = float(np.sqrt(km * km - km2 * km2))
         elif km is not None and km2 is None:
             if km1 > km:
-                raise BladeInputError(f"{prefix}.km1", "must not exceed km")
+                raise InputError(SOURCE, f"{prefix}.km1", "must not exceed km")
             km2 = float(np.sqrt(km * km - km1 * km1))
         else:
             km1, km2 = km1 or 0.0, km2 or 0.0
             if km is not None and abs(km * km - km1 * km1 - km2 * km2) > 1e-9 * max(km * km, 1e-30):
-                raise BladeInputError(f"{prefix}.km", "km^2 must equal km1^2 + km2^2")
+                raise InputError(SOURCE, f"{prefix}.km", "km^2 must equal km1^2 + km2^2")
         out["km1"], out["km2"] = km1, km2
         out["km"] = float(np.sqrt(km1 * km1 + km2 * km2))
         out["ka"] = out.get("ka", out["km"])

@@ -27,7 +27,8 @@ import scipy.linalg
 from .element import (NDOF, RootGeometry, chain_points, elastic_forces, inertial_density, inertial_forces,
                       inertial_mass_density,
                       interpolation_matrices, local_variables, point_tangents)
-from .section import BladeInputError, BladeSections
+from ..fmi import InputError
+from .section import SOURCE, BladeSections
 
 ROOT_NAMES = ("flap", "lag", "pitch")
 NODE_FIELDS = ("u", "v", "v'", "w", "w'", "phi")
@@ -104,12 +105,12 @@ class BladeStructure:
         self.radius = float(radius)
         self.sections = sections
         if int(elements) != elements or elements < 1:
-            raise BladeInputError("rotor.blade.elements", f"must be an integer >= 1, got {elements!r}")
+            raise InputError(SOURCE, "rotor.blade.elements", f"must be an integer >= 1, got {elements!r}")
         self.n_el = int(elements)
         self.attach = self.root.attachment
         self.length = self.radius - self.attach
         if self.length <= 0:
-            raise BladeInputError("rotor.root", "the blade attachment lies at or beyond the tip")
+            raise InputError(SOURCE, "rotor.root", "the blade attachment lies at or beyond the tip")
         self.nodes = np.linspace(0.0, self.length, self.n_el + 1)
         self.le = np.diff(self.nodes)
         s, w = np.polynomial.legendre.leggauss(gauss)

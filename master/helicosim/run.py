@@ -1,0 +1,263 @@
+"""`helicosim.run`: one coupled (or rigid-hub) run of a scenario, as a Python call.
+
+    result = helicosim.run("scenarios/hover.toml", overrides=["flight.theta0=0.12"])
+    result.converged, result.iterations, result.residual_history, result.hub_loads, ...
+
+The run builds (or reuses) the FMUs, checks a fuselage FMU against the junction contract,
+sets the rotor's parameters, runs the partition iteration (paper section 3: coupling.py),
+writes the MCAP log and, if asked, the summary JSON, and returns a `RunResult`. It
+reaches the models only through FMI. `cosim run` is this call plus a progress display and
+exit codes (cli.py); sweeps, notebooks, tests and benchmarks call it directly.
+
+Errors: bad input raises InputError (before any FMU is built where the scenario is at
+fault), a failed FMI call FmuError; a coupling that does not converge is not an error:
+the result says so (`converged` False, `status` "not-converged"). An interrupted run
+(`should_stop()` true) returns status "interrupted". In every case the MCAP log is closed
+with its last status.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import FmuError, InputError
+from .scenario import Scenario, load_scenario, load_scenario_data, rotor_parameters
+
+DEFAULT_FMU_DIR = Path("build") / "fmus"
+
+# progress(event, data): "start" {configuration, acceleration, tolerance, harmonics},
+# "iteration" {iteration, residual (None in rigid-hub), relaxation, newton}
+Progress = Callable[[str, dict], None]
+
+
+@dataclass
+class RunResult:
+    """The outcome of `run` (SciPy-like: `converged`/`success`, `message`, `iterations`/`nit`).
+
+    hub_loads: (6, 2N+1) coefficients (helicosim_fmi.fourier layout, contract.HUB_LOADS
+    order), the loads on the fuselage in R0; junction: (6, 2N+1) junction motion
+    (contract.JUNCTION order; zeros in rigid-hub); blade: {quantity: (N_b, 2N+1)};
+    scalars: rotor.thrust, rotor.mu, ...; summary: the summary JSON as a dict.
+    """
+
+    converged: bool
+    status: str                  # "converged" | "not-converged" | "interrupted"
+    message: str
+    iterations: int
+    residual: float
+    residual_history: list[float]
+    hub_loads: np.ndarray | None
+    junction: np.ndarray | None
+    blade: dict[str, np.ndarray]
+    scalars: dict[str, float]
+    summary: dict
+    mcap: Path
+    summary_path: Path | None
+    scenario: Scenario
+    coupling: Any = None         # the coupling.CouplingResult
+    timing: dict[str, float] = field(default_factory=dict)   # build, rotor, fuselage, master, total [s]
+    fmi_calls: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.converged
+
+    @property
+    def nit(self) -> int:
+        return self.iterations
+
+    def __repr__(self):
+        return (f"RunResult(converged={self.converged}, status={self.status!r}, "
+                f"iterations={self.iterations}, residual={self.residual:.3e}, "
+                f"message={self.message!r})")
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for dist in ("helicosim", "fmpy", "pythonfmu", "mcap", "numpy", "scipy", "rich"):
+        try:
+            out[dist] = importlib_metadata.version(dist)
+        except importlib_metadata.PackageNotFoundError:
+            if dist == "helicosim":
+                from . import __version__
+                out[dist] = __version__ + " (not installed)"
+    return out
+
+
+def as_scenario(scenario, overrides=(), cwd: Path | None = None) -> Scenario:
+    """A Scenario from a path, a TOML string, a dict (nested tables or dotted keys) or a
+    Scenario. A string with a newline or '=' is TOML text; paths in text or a dict are
+    relative to `cwd`."""
+    if isinstance(scenario, Scenario):
+        if overrides:
+            raise ValueError("overrides apply to a scenario file, text or dict, not a loaded Scenario")
+        return scenario
+    if isinstance(scenario, dict):
+        return load_scenario_data(scenario, overrides, cwd=cwd)
+    if isinstance(scenario, str) and ("\n" in scenario or "=" in scenario):
+        return load_scenario_data(scenario, overrides, cwd=cwd)
+    return load_scenario(scenario, overrides, purpose="run", cwd=cwd)
+
+
+def obtain_fmus(scenario: Scenario, fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None):
+    """Paths of the rotor FMU and (coupled) the fuselage FMU: given, or built/reused."""
+    from . import build
+    if rotor_fmu:
+        rotor = Path(rotor_fmu).resolve()
+        if not rotor.is_file():
+            raise InputError("--rotor-fmu", None, f"file not found: {rotor}")
+    else:
+        rotor = Path(build.build_rotor(fmu_dir))
+    fuselage = None
+    if scenario.configuration == "coupled":
+        if scenario["fuselage.fmu"] is not None:
+            fuselage = Path(scenario["fuselage.fmu"])
+        else:
+            fuselage = Path(build.build_fuselage(Path(scenario["fuselage.airframe"]), fmu_dir))
+    return rotor, fuselage
+
+
+def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None, summary=None,
+        fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None, should_stop: Callable[[], bool] | None = None,
+        cwd=None) -> RunResult:
+    """Run a scenario (path, TOML text, dict or Scenario) with `--set`-style overrides
+    ("key=value" strings). `mcap`/`summary` override output.mcap/output.summary."""
+    from helicosim_fmi import contract
+
+    from .acceleration import make_acceleration
+    from .contract import check_fuselage_fmu
+    from .convergence import RelativeChange
+    from .coupling import PartitionIteration, blade_passage_mask
+    from .fmu import Fmu, sha256_file
+    from .mcap_log import RunLog
+    from .periodic_fmus import FuselagePeriodic, RotorPeriodic
+    from .summary import build_summary, write_summary
+
+    scenario = as_scenario(scenario, list(overrides or []), cwd=Path(cwd) if cwd else None)
+    should_stop = should_stop or (lambda: False)
+    emit = progress or (lambda event, data: None)
+    mcap_path = Path(mcap).resolve() if mcap else Path(scenario["output.mcap"])
+    summary_path = Path(summary).resolve() if summary else scenario["output.summary"]
+    omega = scenario["rotor.omega"]
+    period = 2.0 * np.pi / omega
+    n = scenario["solver.harmonics"]
+    blades = scenario["rotor.blades"]
+    tol = scenario["coupling.tolerance"]
+
+    t_start = time.perf_counter()
+    try:
+        log = RunLog(mcap_path)
+    except OSError as exc:
+        raise InputError("--mcap" if mcap else str(scenario.path), "output.mcap",
+                         f"cannot write {mcap_path}: {exc.strerror or exc}") from None
+    fmus: list[Fmu] = []
+    try:
+        log.status("running", f"cosim run {scenario.path}", t=0.0)
+        t0 = time.perf_counter()
+        rotor_path, fuselage_path = obtain_fmus(scenario, fmu_dir, rotor_fmu)
+        t_build = time.perf_counter() - t0
+        if fuselage_path is not None:
+            problems = check_fuselage_fmu(fuselage_path)
+            if problems:
+                raise InputError(fuselage_path, None, "does not meet the fuselage junction contract: "
+                                 + "; ".join(problems))
+        meta = {"scenario_path": str(scenario.path.resolve()), "scenario_text": scenario.text,
+                "overrides": json.dumps(scenario.overrides),
+                "values": json.dumps({k: (str(v) if isinstance(v, Path) else v)
+                                      for k, v in scenario.values.items()}),
+                "versions": json.dumps(versions()), "command": json.dumps(sys.argv),
+                "fmu.rotor.path": str(rotor_path), "fmu.rotor.sha256": sha256_file(rotor_path)}
+        if fuselage_path is not None:
+            meta["fmu.fuselage.path"] = str(fuselage_path)
+            meta["fmu.fuselage.sha256"] = sha256_file(fuselage_path)
+        log.metadata("helicosim", meta)
+
+        rotor_fmu_ = Fmu(rotor_path, role="rotor")
+        fmus.append(rotor_fmu_)
+        params = {"mode": "periodic", **rotor_parameters(scenario)}
+        used = rotor_fmu_.set_parameters(params)
+        log.metadata("helicosim.rotor_parameters", {
+            "set": json.dumps(sorted(used)),
+            "not_in_fmu": json.dumps(sorted(k for k, v in params.items()
+                                            if v is not None and k not in used))})
+        rotor_fmu_.initialize(0.0)
+        rotor = RotorPeriodic(rotor_fmu_, n, blades, omega)
+        fuselage = None
+        if fuselage_path is not None:
+            fus_fmu = Fmu(fuselage_path, role="fuselage")
+            fmus.append(fus_fmu)
+            fus_fmu.set_parameters({"mode": "periodic", "omega": omega, "harmonics": n})
+            fus_fmu.initialize(0.0)
+            fuselage = FuselagePeriodic(fus_fmu, n, omega)
+
+        def on_iteration(k, residual, relaxation, newton):
+            emit("iteration", {"iteration": k, "residual": residual, "relaxation": relaxation,
+                               "newton": newton})
+            if residual is not None:
+                log.iteration(k, residual, relaxation, (k - 1) * period, newton)
+
+        emit("start", {"configuration": scenario.configuration, "tolerance": tol, "harmonics": n,
+                       "acceleration": scenario["coupling.acceleration"]})
+        mask = (blade_passage_mask(n, blades) if scenario["coupling.filter"] == "blade-passage"
+                else None)
+        scheme = PartitionIteration(
+            rotor, fuselage,
+            make_acceleration(scenario["coupling.acceleration"], scenario["coupling.relaxation"]),
+            RelativeChange(tol), scenario["coupling.max_iterations"],
+            callback=on_iteration, should_stop=should_stop, harmonic_mask=mask)
+        result = scheme.run()
+
+        summary_data = build_summary(result)
+        if result.status != "interrupted":
+            log.periodic(result, scenario["solver.steps_per_rev"], blades)
+            if summary_path is not None:
+                try:
+                    write_summary(result, summary_path)
+                except OSError as exc:
+                    raise InputError("--summary" if summary else str(scenario.path), "output.summary",
+                                     f"cannot write {summary_path}: {exc.strerror or exc}") from None
+        if result.status == "interrupted":
+            log.status("interrupted", "interrupted by the user")
+        elif result.success:
+            log.status("converged", result.message)
+        else:
+            log.status("not-converged", result.message + "; residual history: "
+                       + ", ".join(f"{r:.3e}" for r in result.residual_history))
+        t_rotor = fmus[0].fmi_time
+        t_fus = fmus[1].fmi_time if len(fmus) > 1 else 0.0
+        t_all = time.perf_counter() - t_start
+        return RunResult(
+            converged=bool(result.success), status=result.status, message=result.message,
+            iterations=result.nit, residual=result.residual,
+            residual_history=list(result.residual_history), hub_loads=result.hub_loads,
+            junction=result.junction, blade=result.blade, scalars=result.scalars,
+            summary=summary_data, mcap=mcap_path,
+            summary_path=summary_path if result.status != "interrupted" else None,
+            scenario=scenario, coupling=result,
+            timing={"build": t_build, "rotor": t_rotor, "fuselage": t_fus,
+                    "master": t_all - t_build - t_rotor - t_fus, "total": t_all},
+            fmi_calls={"rotor": fmus[0].fmi_calls, "fuselage": fmus[1].fmi_calls if len(fmus) > 1 else 0})
+    except BaseException as exc:
+        if should_stop() or isinstance(exc, KeyboardInterrupt):
+            log.status("interrupted", f"interrupted by the user; {exc}".rstrip("; "))
+        elif isinstance(exc, (InputError, FmuError)):
+            log.status("failed", str(exc))
+        else:
+            log.status("failed", f"internal error: {exc.__class__.__name__}: {exc}")
+        raise
+    finally:
+        for f in fmus:
+            try:
+                f.close()
+            except Exception:
+                pass
+        log.close()
