@@ -89,8 +89,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from helicosim_rotor.blade.element import NDOF, elastic_forces, interpolation_matrices
 from helicosim_rotor.blade.section import BladeSections
+from helicosim_rotor.blade.shape import NDOF, interpolation_matrices
+from helicosim_rotor.blade.strain_energy import elastic_forces
 
 EI = 3.7201e5          # N m^2
 MASS = 6.8244          # kg/m

@@ -1,21 +1,23 @@
 """Element-level checks: shape functions, tangents against finite differences, complex-step safety."""
 import numpy as np
 
-from helicosim_rotor.blade import element as el
+from helicosim_rotor.blade.hinge_chain import RootGeometry, point_kinematics, root_kinematics, section_kinematics
 from helicosim_rotor.blade.section import BladeSections
+from helicosim_rotor.blade.shape import interpolation_matrices, shape_functions
+from helicosim_rotor.blade.strain_energy import elastic_forces
 from helicosim_rotor.blade.structure import BladeStructure, FrameMotion, RootConfig
-from helicosim_rotor.blade.element import RootGeometry
+from helicosim_rotor.complex_step import elementwise_jacobian
 
 
 def test_shape_functions_interpolate_nodes():
     # Lagrange sets: N_i(s_j) = delta_ij at their nodes (exact arithmetic, tolerance round-off)
     su = np.array([-1, -1 / 3, 1 / 3, 1])
-    Nu = el.shape_functions(su)[0]
+    Nu = shape_functions(su)[0]
     np.testing.assert_allclose(Nu, np.eye(4), atol=1e-14)
     sp = np.array([-1, 0, 1])
-    np.testing.assert_allclose(el.shape_functions(sp)[2], np.eye(3), atol=1e-14)
+    np.testing.assert_allclose(shape_functions(sp)[2], np.eye(3), atol=1e-14)
     # Hermite: values and d/ds slopes at the ends (slope columns are per le, dx/ds = le/2)
-    _, _, _, _, H, dH, _ = el.shape_functions(np.array([-1.0, 1.0]))
+    _, _, _, _, H, dH, _ = shape_functions(np.array([-1.0, 1.0]))
     np.testing.assert_allclose(H, [[1, 0, 0, 0], [0, 0, 1, 0]], atol=1e-14)
     np.testing.assert_allclose(dH * 2, [[0, 1, 0, 0], [0, 0, 0, 1]], atol=1e-14)
 
@@ -23,17 +25,17 @@ def test_shape_functions_interpolate_nodes():
 def test_shape_function_derivatives_match_fd():
     s = np.linspace(-0.9, 0.9, 7)
     h = 1e-6
-    f0, f1 = el.shape_functions(s - h), el.shape_functions(s + h)
-    Nu, dNu, Nphi, dNphi, H, dH, d2H = el.shape_functions(s)
+    f0, f1 = shape_functions(s - h), shape_functions(s + h)
+    Nu, dNu, Nphi, dNphi, H, dH, d2H = shape_functions(s)
     for val, der in ((0, 1), (2, 3), (4, 5), (5, 6)):
-        np.testing.assert_allclose((f1[val] - f0[val]) / (2 * h), el.shape_functions(s)[der], atol=1e-8)
+        np.testing.assert_allclose((f1[val] - f0[val]) / (2 * h), shape_functions(s)[der], atol=1e-8)
 
 
 def test_polynomial_reproduction():
     """Cubic u, quadratic phi and cubic v, w are reproduced exactly by the interpolation."""
     le = np.array([0.7])
     s = np.linspace(-1, 1, 5)
-    Nk, B = el.interpolation_matrices(s, le)
+    Nk, B = interpolation_matrices(s, le)
     x0 = 0.3
     X = lambda ss: x0 + le[0] * (1 + ss) / 2  # noqa: E731
     u = lambda x: 1 + 2 * x - x**2 + 0.5 * x**3  # noqa: E731
@@ -95,20 +97,20 @@ def test_elastic_tangent_matches_fd():
     b = general_blade()
     q, _, _ = random_state(b, rng, 0.1)
     qe = b.gather(q)
-    _, K = el.elastic_forces(qe, b.B, b.wdet, b.sec)
+    _, K = elastic_forces(qe, b.B, b.wdet, b.sec)
     h = 1e-6
     Kfd = np.zeros_like(K)
     for j in range(18):
         dq = np.zeros(18)
         dq[j] = h
-        Qp, _ = el.elastic_forces(qe + dq, b.B, b.wdet, b.sec, tangent=False)
-        Qm, _ = el.elastic_forces(qe - dq, b.B, b.wdet, b.sec, tangent=False)
+        Qp, _ = elastic_forces(qe + dq, b.B, b.wdet, b.sec, tangent=False)
+        Qm, _ = elastic_forces(qe - dq, b.B, b.wdet, b.sec, tangent=False)
         Kfd[..., j] = (Qp - Qm) / (2 * h)
     scale = np.max(np.abs(K))
     assert np.max(np.abs(K - Kfd)) < 1e-6 * scale
     np.testing.assert_allclose(K, np.swapaxes(K, -1, -2), atol=1e-9 * scale)   # eq. 7: K_ij = K_ji
     # complex-step of the elastic force agrees with the analytic tangent (complex-safety)
-    Kcs = el.complex_step_jacobian(lambda z: el.elastic_forces(z, b.B, b.wdet, b.sec, tangent=False)[0], qe)
+    Kcs = elementwise_jacobian(lambda z: elastic_forces(z, b.B, b.wdet, b.sec, tangent=False)[0], qe)
     assert np.max(np.abs(K - Kcs)) < 1e-10 * scale
 
 
@@ -169,13 +171,13 @@ def test_kinematics_fast_path_against_generic_jets_and_fd():
     rdd = 10 * rng.standard_normal((4, 3))
     x = rng.uniform(0, 4, shape[1:])
     th = rng.uniform(-0.3, 0.3, shape[1:])
-    root = el.root_kinematics(rv, rd, rdd, geom)
-    r0, ee, ex, J0, Je, Jx = el.section_kinematics(ev, ed, edd, x, th, root)
+    root = root_kinematics(rv, rd, rdd, geom)
+    r0, ee, ex, J0, Je, Jx = section_kinematics(ev, ed, edd, x, th, root)
     bc = lambda a: np.broadcast_to(a[:, None, None, :], shape + (3,))  # noqa: E731
     sv = np.concatenate([ev, bc(rv)], -1)
     sd = np.concatenate([ed, bc(rd)], -1)
     sdd = np.concatenate([edd, bc(rdd)], -1)
-    g0, ge, gx = el.point_kinematics(sv, sd, sdd, x, th, geom)
+    g0, ge, gx = point_kinematics(sv, sd, sdd, x, th, geom)
     for a, b in ((r0, g0), (ee, ge), (ex, gx)):
         for k in range(3):
             np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-12 * (1 + np.max(np.abs(b[k]))))
@@ -184,7 +186,7 @@ def test_kinematics_fast_path_against_generic_jets_and_fd():
         dp, dm = sv.copy(), sv.copy()
         dp[..., a] += h
         dm[..., a] -= h
-        fp = el.point_kinematics(dp, 0 * sd, 0 * sd, x, th, geom)
-        fm = el.point_kinematics(dm, 0 * sd, 0 * sd, x, th, geom)
+        fp = point_kinematics(dp, 0 * sd, 0 * sd, x, th, geom)
+        fm = point_kinematics(dm, 0 * sd, 0 * sd, x, th, geom)
         for J, i in ((J0, 0), (Je, 1), (Jx, 2)):
             np.testing.assert_allclose(J[..., a, :], (fp[i][0] - fm[i][0]) / (2 * h), atol=1e-8)

@@ -183,7 +183,8 @@ def test_linear_bending_frequency():
 def test_consistent_mass_is_the_elements_inertial_force(beam):
     """M qdd equals the project's element inertial force (eqs. 12, 17) of a non-rotating,
     non-accelerating beam at an arbitrary state (translational inertia only: km = 0)."""
-    from helicosim_rotor.blade.element import RootGeometry, inertial_forces
+    from helicosim_rotor.blade.hinge_chain import RootGeometry
+    from helicosim_rotor.blade.inertia import inertial_forces
     rng = np.random.default_rng(7)
     q, qd, qdd = (rng.standard_normal((3, beam.ndof)) * s for s in (0.1, 10.0, 1e4))
     z = np.zeros((3, 3))

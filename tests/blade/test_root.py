@@ -3,7 +3,7 @@ and the steady stretched state against the exact solution of the axial equation.
 import numpy as np
 import pytest
 
-from helicosim_rotor.blade.element import RootGeometry
+from helicosim_rotor.blade.hinge_chain import RootGeometry
 from helicosim_rotor.blade.section import BladeInputError, BladeSections
 from helicosim_rotor.blade.structure import BladeStructure, RootConfig
 

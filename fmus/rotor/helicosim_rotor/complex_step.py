@@ -35,3 +35,18 @@ def columns(fun: Callable, n: int, h: float = H):
             for o, p in zip(outs, parts):
                 o[..., j] = np.imag(p) / h
     return tuple(outs) if is_tuple else outs[0]
+
+
+def elementwise_jacobian(fun: Callable, z, h: float = H):
+    """d fun / d z for element-wise functions: fun maps (..., n_el, 18) -> (..., n_el, 18).
+
+    Returns (..., n_el, 18, 18) with [..., e, i, j] = d f_i / d z_j of element e.
+    Each element's output depends only on its own inputs, so perturbing DOF j of all
+    elements at once gives column j of every element matrix; the 18 perturbations go
+    on one new axis, in a single call of fun. z must be real.
+    """
+    z = np.asarray(z, dtype=float)
+    n = z.shape[-1]
+    pert = z[..., None, :, :] + 1j * h * np.eye(n)[:, None, :]      # (..., j, e, i)
+    out = np.imag(fun(pert)) / h                                     # (..., j, e, i)
+    return np.moveaxis(out, -3, -1)                                  # (..., e, i, j)

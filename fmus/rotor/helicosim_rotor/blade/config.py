@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 
-from .element import RootGeometry
+from .hinge_chain import RootGeometry
 from .section import PROPERTY_KEYS, BladeInputError, BladeSections, _num
 from .structure import ROOT_NAMES, BladeStructure, RootConfig
 

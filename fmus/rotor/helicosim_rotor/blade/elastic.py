@@ -39,10 +39,12 @@ import numpy as np
 from ..aero.quasi_steady import section_loads
 from .base import BladeEnvironment, BladeLoads
 from .config import collective_pitch, structure_from_params
-from .element import (chain_points, elastic_forces, inertial_density, inertial_mass_density, inertial_resultants,
-                      interpolation_matrices,
-                      local_variables, point_tangents, project, root_kinematics, section_kinematics)
+from .hinge_chain import project, root_kinematics, section_kinematics
+from .inertia import inertial_density, inertial_mass_density, inertial_resultants
+from .linearization import chain_points, point_tangents
 from .section import BladeInputError
+from .shape import interpolation_matrices, local_variables
+from .strain_energy import elastic_forces
 from .structure import BladeStructure
 
 ROOT_DOF_NAMES = ("flap", "lag", "pitch")

@@ -24,10 +24,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .element import (NDOF, RootGeometry, chain_points, elastic_forces, inertial_density, inertial_forces,
-                      inertial_mass_density,
-                      interpolation_matrices, local_variables, point_tangents)
+from .hinge_chain import RootGeometry
+from .inertia import inertial_density, inertial_forces, inertial_mass_density
+from .linearization import chain_points, point_tangents
 from .section import BladeInputError, BladeSections
+from .shape import NDOF, interpolation_matrices, local_variables
+from .strain_energy import elastic_forces
 
 ROOT_NAMES = ("flap", "lag", "pitch")
 NODE_FIELDS = ("u", "v", "v'", "w", "w'", "phi")
