@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import complex_step
+
 MODELS = ("fixed", "uniform", "drees")
 EPS = 1e-6
 
@@ -57,7 +59,7 @@ class InflowModel:
         lam0 = np.sqrt(max(abs(CT), 1e-8) / 2.0) * np.sign(CT if CT != 0 else 1.0)
         for _ in range(100):
             f = self.momentum_residual(lam0, CT)
-            h = 1e-30
+            h = complex_step.H
             df = self.momentum_residual(lam0 + 1j * h, CT).imag / h
             step = f / df
             lam0 -= step

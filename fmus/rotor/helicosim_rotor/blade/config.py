@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 
-from .element import RootGeometry
+from .hinge_chain import RootGeometry
 from ..fmi import InputError
 from .section import PROPERTY_KEYS, SOURCE, BladeSections, _num
 from .structure import ROOT_NAMES, BladeStructure, RootConfig

@@ -1,7 +1,7 @@
 """Finite-element elastic blade for the rotor solvers (BladeModel interface of base.py).
 
-Xiong & Yu eq. (30) for one blade discretized with the 15-dof elements of
-element.py and the root DOFs q16-q18:
+Xiong & Yu eq. (30) for one blade discretized with the 15-dof elements (shape.py, strain_energy.py,
+inertia.py) and the root DOFs q16-q18:
     R = Q^T + Q^I (eqs. 12, 17: inertia in the moving frame R1)
       + Q^E (eq. 6: strain energy)
       + Q^C (root springs/dampers, control-system pitch stiffness)
@@ -36,14 +36,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import complex_step
 from ..aero.quasi_steady import section_loads
 from .base import BladeEnvironment, BladeLoads
 from .config import collective_pitch, structure_from_params
-from .element import (chain_points, elastic_forces, inertial_density, inertial_mass_density, inertial_resultants,
-                      interpolation_matrices,
-                      local_variables, point_tangents, project, root_kinematics, section_kinematics)
+from .hinge_chain import project, root_kinematics, section_kinematics
+from .inertia import inertial_density, inertial_mass_density, inertial_resultants
+from .linearization import chain_points, point_tangents
 from ..fmi import InputError
 from .section import SOURCE
+from .shape import interpolation_matrices, local_variables
+from .strain_energy import elastic_forces
 from .structure import BladeStructure
 
 ROOT_DOF_NAMES = ("flap", "lag", "pitch")
@@ -286,7 +289,7 @@ class ElasticBlade:
                 tblocks.append(np.einsum("...ej,ejd->...d", Te[k], st.A)[..., fi])
             else:
                 tblocks.append(np.zeros(np.shape(env.psi) + (self.ndof,)))
-        h = 1e-30
+        h = complex_step.H
         if aero:
             lam = env.lambda0
             env.lambda0 = lam + 1j * h

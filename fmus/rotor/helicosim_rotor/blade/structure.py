@@ -1,6 +1,6 @@
 """Assembled finite-element blade: root DOFs, steady deformed state, vacuum modes.
 
-Assembles the 15-dof elements of element.py (Xiong & Yu section 2.2) with the
+Assembles the 15-dof elements (shape.py, strain_energy.py, inertia.py; Xiong & Yu section 2.2) with the
 shared root DOFs q16-q18 (beta, zeta, theta_p; Appendix D) into one blade, adds the
 root springs/dampers and the control-system pitch stiffness (the Q^C of eq. 30),
 finds the steady deformed state under rotation by Newton iterations on eq. (30)
@@ -24,11 +24,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .element import (NDOF, RootGeometry, chain_points, elastic_forces, inertial_density, inertial_forces,
-                      inertial_mass_density,
-                      interpolation_matrices, local_variables, point_tangents)
+from .hinge_chain import RootGeometry
+from .inertia import inertial_density, inertial_forces, inertial_mass_density
+from .linearization import chain_points, point_tangents
 from ..fmi import InputError
 from .section import SOURCE, BladeSections
+from .shape import NDOF, interpolation_matrices, local_variables
+from .strain_energy import elastic_forces
 
 ROOT_NAMES = ("flap", "lag", "pitch")
 NODE_FIELDS = ("u", "v", "v'", "w", "w'", "phi")
