@@ -86,7 +86,7 @@ def _show_progress(event: str, data: dict) -> None:
 
 def cmd_run(args) -> int:
     """`cosim run`: helicosim.run with a progress display; the result becomes an exit code."""
-    from .run import run
+    from .api import run
 
     with _Interrupt() as interrupt:
         try:

@@ -8,7 +8,7 @@ import pytest
 from helicosim.acceleration import (IQNILS, Aitken, ConstantRelaxation, NoAcceleration,
                                      make_acceleration)
 from helicosim.convergence import RelativeChange
-from helicosim import fourier
+from helicosim_fmi import contract, fourier
 
 
 def iterate(acc, H, x0, tol=1e-12, kmax=5000):
@@ -85,13 +85,13 @@ def test_fourier_derivative_matches_the_analytic_one():
     W, n = 7.0, 4
     c = np.zeros(2 * n + 1)
     c[2], c[n + 3] = 0.3, -0.4
-    psi = fourier.azimuths(17)
+    psi = fourier.grid(17)
     exact_v = W * (-0.6 * np.sin(2 * psi) - 1.2 * np.cos(3 * psi))
     exact_a = W**2 * (-1.2 * np.cos(2 * psi) + 3.6 * np.sin(3 * psi))
     np.testing.assert_allclose(fourier.evaluate(fourier.derivative(c, W), psi), exact_v, atol=1e-12)
     np.testing.assert_allclose(fourier.evaluate(fourier.derivative(c, W, 2), psi), exact_a,
                                atol=1e-10)
-    assert fourier.coefficient_names("a", 2) == ["a.mean", "a.cos_1", "a.cos_2", "a.sin_1", "a.sin_2"]
+    assert contract.slot_names("a", 2) == ["a.mean", "a.cos_1", "a.cos_2", "a.sin_1", "a.sin_2"]
 
 
 def test_iqn_ils_converges_where_no_scalar_relaxation_can():

@@ -153,9 +153,9 @@ def test_key_reference_lists_every_key_and_docs_are_in_sync():
     table = key_reference_markdown()
     for k in KEYS:
         assert f"| `{k}` |" in table
-    doc = REPO / "README.md"
-    assert table in doc.read_text(), "README.md: regenerate the key table " \
-        "(python -c 'from helicosim.scenario import key_reference_markdown as k; print(k())')"
+    doc = REPO / "docs" / "scenarios.md"
+    assert table in doc.read_text(), "docs/scenarios.md: regenerate the key table " \
+        "(python -m helicosim.scenario --update docs/scenarios.md)"
 
 
 def test_every_key_has_unit_doc_and_valid_default():

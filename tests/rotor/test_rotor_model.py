@@ -7,7 +7,8 @@ import pytest
 
 from helicosim_rotor.harmonics import coefficients, differentiation_matrix, evaluate, grid
 from helicosim_rotor.kinematics import HubMotion
-from helicosim_rotor.parameters import ParameterError, defaults
+from helicosim_fmi.errors import InputError
+from helicosim_rotor.parameters import defaults
 from helicosim_rotor.rotor import RotorModel
 
 HOVER = {"flight.theta0": 0.15, "flight.theta1c": 0.2384e-2, "flight.theta1s": -0.3316e-2,
@@ -169,7 +170,7 @@ def test_vacuum_rotor_has_no_thrust_and_no_inflow():
                                        ("flight.theta0", float("nan")), ("rotor.root.locked", "flap,twist"),
                                        ("flight.inflow.model", "vortex")])
 def test_bad_parameters_name_the_parameter(key, value):
-    with pytest.raises(ParameterError) as exc:
+    with pytest.raises(InputError) as exc:
         RotorModel(params({key: value}))
     assert key in str(exc.value)
 

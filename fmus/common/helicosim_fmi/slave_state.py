@@ -10,9 +10,22 @@ pickled for fmi2SerializeFMUstate. A rollback then replays bit for bit.
 from __future__ import annotations
 
 import copy
+import importlib
 import pickle
+import pkgutil
 
 import numpy as np
+
+
+def import_whole_package(package: str) -> None:
+    """Import every submodule of `package` now. A host may delete an FMU instance's unzip
+    folder when it frees the instance (fmpy's and the master's drivers do), while the
+    package stays in sys.modules with its __path__ in that folder: a submodule imported
+    lazily by a later instance would then not be found. Importing all of it at the first
+    instantiation makes later instances independent of the first one's folder."""
+    pkg = importlib.import_module(package)
+    for info in pkgutil.walk_packages(pkg.__path__, prefix=package + "."):
+        importlib.import_module(info.name)
 
 
 def restore_in_place(target: dict, state: dict) -> None:

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from .blade.config import collective_pitch, structure_from_params
-from .blade.section import BladeInputError
+from .fmi import InputError
 
 N_MODES = 10
 COLORS = {"flap": "tab:blue", "lag": "tab:red", "torsion": "tab:green", "axial": "tab:purple"}
@@ -133,6 +133,6 @@ def main(params: dict, omegas: list[float], summary: str | None, campbell: str |
                 sweep = compute_modes(params, np.linspace(0.0, 1.2 * top, 13))
             draw_campbell(sweep, campbell, operating_omega=op)
         return 0
-    except BladeInputError as exc:
+    except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -31,6 +31,7 @@ from .parameters import KEYS, start_values, validate
 from .rotor import OBSERVABLES, RotorModel
 
 H_MAX, MAX_BLADES = contract.H_MAX, contract.MAX_BLADES
+slave_state.import_whole_package(__package__)
 NCOEF = 1 + 2 * H_MAX
 SCALARS = (("rotor.thrust", "thrust"), ("rotor.inflow_induced", "inflow_induced"),
            ("rotor.inflow_ratio", "inflow_ratio"), ("rotor.mu", "mu"),

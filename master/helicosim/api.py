@@ -1,4 +1,4 @@
-"""`helicosim.run`: one coupled (or rigid-hub) run of a scenario, as a Python call.
+"""`helicosim.run` (this module's `run`): one coupled (or rigid-hub) run of a scenario, as a Python call.
 
     result = helicosim.run("scenarios/hover.toml", overrides=["flight.theta0=0.12"])
     result.converged, result.iterations, result.residual_history, result.hub_loads, ...
@@ -111,6 +111,7 @@ def as_scenario(scenario, overrides=(), cwd: Path | None = None) -> Scenario:
 def obtain_fmus(scenario: Scenario, fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None):
     """Paths of the rotor FMU and (coupled) the fuselage FMU: given, or built/reused."""
     from . import build
+    fmu_dir = Path(fmu_dir)
     if rotor_fmu:
         rotor = Path(rotor_fmu).resolve()
         if not rotor.is_file():
