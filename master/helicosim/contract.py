@@ -6,6 +6,9 @@ it. Used by `cosim check FUSELAGE.fmu` and by `cosim run` before it starts.
 variable (empty list: the FMU complies). Names, type, causality and variability are
 checked; stations (`station.<s>.*`) are optional, but a station that is present must
 have its full set of variables.
+
+`fuselage_table_markdown()` is the contract's table in docs/fmi-interface.md, generated
+from the same definition (`python -m helicosim.contract --update docs/fmi-interface.md`).
 """
 from __future__ import annotations
 
@@ -57,3 +60,49 @@ def check_fuselage_fmu(path) -> list[str]:
             else:
                 problems += _check(name, var, "Real", "output", contract.SIGNAL_VARIABILITY)
     return problems
+
+
+def fuselage_table_markdown() -> str:
+    """The fuselage junction contract as a Markdown table (from helicosim_fmi.contract)."""
+    c = contract
+    par, sig = " or ".join(c.PARAMETER_VARIABILITY), " or ".join(c.SIGNAL_VARIABILITY)
+    coef = "`.mean`, `.cos_<n>`, `.sin_<n>`"
+    rows = [(f"`{name}`", typ, "parameter", par, meaning)
+            for name, (typ, meaning) in c.FUSELAGE_PARAMETERS.items()]
+    rows += [
+        (f"`{c.hub_periodic('<L>')}` {coef}, n = 1..{c.H_MAX}", "Real", "input", sig,
+         f"periodic hub loads, L in {' '.join(c.HUB_LOADS)} [{', '.join(dict.fromkeys(c.HUB_LOAD_UNITS))}]"),
+        ("`hub.<L>`", "Real", "input", sig, "instantaneous hub loads (transient mode)"),
+        (f"`{c.junction_periodic('<c>')}` {coef}", "Real", "output", sig,
+         f"periodic junction displacement, c in {' '.join(c.JUNCTION)} "
+         f"[{', '.join(dict.fromkeys(c.JUNCTION_UNITS))}]"),
+        (", ".join(f"`junction.{k}.<c>`" for k in c.JUNCTION_KINDS), "Real", "output", sig,
+         "instantaneous junction motion [m, m/s, m/s^2; rad, rad/s, rad/s^2]"),
+        (f"optional, per station s: `station.<s>.acc.<a>`, a in {' '.join(c.STATION_AXES)}; "
+         f"`{c.station_periodic('<s>', '<p>')}` {coef}, p in {' '.join(c.STATION_PERIODIC)}",
+         "Real", "output", sig, "station acceleration [m/s^2]; all of a station's or none"),
+    ]
+    lines = ["| variables | type | causality | variability | meaning [unit] |", "|---|---|---|---|---|"]
+    lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+BEGIN_MARK = "<!-- BEGIN generated: python -m helicosim.contract -->\n"
+END_MARK = "<!-- END generated -->"
+
+
+def update_table(doc_path) -> None:
+    """Rewrite the generated contract table between the markers of a Markdown file."""
+    doc_path = Path(doc_path)
+    text = doc_path.read_text(encoding="utf-8")
+    i = text.index(BEGIN_MARK) + len(BEGIN_MARK)
+    j = text.index(END_MARK, i)
+    doc_path.write_text(text[:i] + fuselage_table_markdown() + text[j:], encoding="utf-8")
+
+
+if __name__ == "__main__":
+    import sys
+    if len(sys.argv) == 3 and sys.argv[1] == "--update":
+        update_table(sys.argv[2])
+    else:
+        print(fuselage_table_markdown(), end="")

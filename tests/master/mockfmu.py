@@ -9,7 +9,8 @@ closed form:
     fixed point:  junction = g theta0 A / (1 - g b),   hub = theta0 A / (1 - g b)
 
 Plain iteration converges iff |g b| < 1, at the linear rate |g b|. Each build gets unique
-module and class names (pythonfmu runs the first-loaded module of a given name).
+module and class names (pythonfmu runs the first-loaded module of a given name). The
+variable names come from the junction contract (helicosim_fmi.contract).
 """
 
 from __future__ import annotations
@@ -20,24 +21,17 @@ import textwrap
 import uuid
 from pathlib import Path
 
-H_MAX = 16
-JUNCTION = ("x", "y", "z", "rx", "ry", "rz")
-HUB = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+from helicosim_fmi.contract import H_MAX, JUNCTION
+from helicosim_fmi.contract import HUB_LOADS as HUB
 
+# The mock slaves take the contract's names from helicosim_fmi (installed in the test
+# environment, which hosts them), so they can never drift from the real FMUs'.
 _COMMON = '''
 import math, time
 from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Fmi2Initial
 from pythonfmu.enums import Fmi2Status
 from pythonfmu import Real, Integer, Boolean, String
-
-H_MAX = 16
-JUNCTION = ("x", "y", "z", "rx", "ry", "rz")
-HUB = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-
-
-def names(base):
-    return ([base + ".mean"] + [f"{base}.cos_{k}" for k in range(1, H_MAX + 1)]
-            + [f"{base}.sin_{k}" for k in range(1, H_MAX + 1)])
+from helicosim_fmi.contract import H_MAX, JUNCTION, HUB_LOADS as HUB, slot_names as names
 
 
 def used(n):

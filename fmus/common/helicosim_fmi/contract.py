@@ -17,10 +17,12 @@ import re
 H_MAX = 16          # harmonic slots of every periodic quantity
 MAX_BLADES = 8      # blade output slots of the rotor FMU
 
-# junction motion: hub-centre displacement and small rotations, R0 [m, m, m, rad, rad, rad]
+# junction motion: hub-centre displacement and small rotations, R0
 JUNCTION = ("x", "y", "z", "rx", "ry", "rz")
-# hub loads: what the rotor applies to the fuselage at the hub centre, R0 [N, N, N, N m, N m, N m]
+JUNCTION_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+# hub loads: what the rotor applies to the fuselage at the hub centre, R0
 HUB_LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+HUB_LOAD_UNITS = ("N", "N", "N", "N m", "N m", "N m")
 JUNCTION_KINDS = ("disp", "vel", "acc")   # junction.<kind>.<c>: instantaneous (transient) motion
 # blade outputs of the rotor FMU, blade<k>.periodic.<q>.* and blade<k>.<q> (docs/fmi-interface.md)
 BLADE_QUANTITIES = ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag",
