@@ -1,6 +1,6 @@
 """How much does the airframe change the N_b/rev hub loads? (issue 4 study)
 
-Runs `cosim run` for hover and forward flight with the rotor on a rigid hub, on the
+Runs `helicosim.run` (the Python API of `cosim run`) for hover and forward flight with the rotor on a rigid hub, on the
 shaft-only airframe (the paper's rotor on its elastic shaft bearing), on the
 as350-class airframe and on its stiffened variant, and prints the amplitude of the
 3/rev hub loads and their change relative to rigid-hub and shaft-only. Prints
@@ -11,33 +11,29 @@ figures; asserts nothing.
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+import helicosim
+
 REPO = Path(__file__).resolve().parents[1]
 AIRFRAMES = REPO / "fmus" / "fuselage" / "airframes"
-# (label, airframe file, extra cosim arguments); the scenario is scenarios/{flight}.toml
+# (label, airframe file, extra overrides); the scenario is scenarios/{flight}.toml
 # (elastic blades) or scenarios/{flight}-rigid.toml (--blade rigid) with its airframe set
-CASES = [("rigid-hub", "as350-class", ["--set", "configuration=rigid-hub"]),
+CASES = [("rigid-hub", "as350-class", ['configuration="rigid-hub"']),
          ("shaft-only", "shaft-only", []),
          ("as350-class", "as350-class", []),
          ("as350-class-stiff", "as350-class-stiff", [])]
 LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
 
-def run(scenario: Path, extra: list[str], workdir: Path, fmu_dir: Path) -> dict:
-    out = workdir / "summary.json"
-    cmd = [sys.executable, "-m", "helicosim.cli", "run", str(scenario), "--summary", str(out),
-           "--fmu-dir", str(fmu_dir), "--mcap", str(workdir / "run.mcap"), *extra]
-    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise SystemExit(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
-    return json.loads(out.read_text())
+def run(scenario: Path, overrides: list[str], workdir: Path, fmu_dir: Path) -> dict:
+    res = helicosim.run(scenario, overrides, mcap=workdir / "run.mcap", fmu_dir=fmu_dir)
+    if not res.converged:
+        raise SystemExit(f"{scenario} {overrides}: {res.message}")
+    return res.summary
 
 
 def amplitude(summary: dict, name: str, n: int) -> float:
@@ -58,7 +54,7 @@ def main(argv=None):
             res = {}
             for label, frame, extra in CASES:
                 base = REPO / "scenarios" / (f"{s}.toml" if args.blade == "elastic" else f"{s}-rigid.toml")
-                extra = ["--set", f"fuselage.airframe={AIRFRAMES / (frame + '.toml')}", *extra]
+                extra = [f'fuselage.airframe="{AIRFRAMES / (frame + ".toml")}"', *extra]
                 summary = run(base, extra, tmp, fmu_dir)
                 nb = 3
                 res[label] = {L: amplitude(summary, L, nb) for L in LOADS}

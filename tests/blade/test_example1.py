@@ -25,7 +25,7 @@ from blade_reference import flap_frequencies, lag_frequencies
 
 RHO, L, EIY, EIZ = 0.113, 0.508, 2.446, 36.27
 LAMBDAS = (0, 2, 4, 6, 8, 10, 12)
-# the paper's columns, for the record (README.md ("Elastic blades")): "This work" of Tables 1 and 2
+# the paper's columns, for the record (docs/elastic-blade.md): "This work" of Tables 1 and 2
 PAPER_T1 = {0: (63.38, 396.97), 2: (74.58, 407.42), 4: (100.67, 437.29), 6: (132.68, 482.96),
             8: (166.87, 540.35), 10: (201.95, 606.02), 12: (237.43, 677.41)}
 PAPER_T2 = {0: 244.09, 2: 251.44, 4: 270.64, 6: 296.18, 8: 323.94, 10: 351.96, 12: 379.44}
@@ -64,7 +64,7 @@ def test_table2_lag(blade10):
 def test_coriolis_and_extensibility_effect():
     """Axial-lag Coriolis coupling lowers the lag frequency; negligible when EA is stiff.
 
-    Measured (README.md ("Elastic blades")): at lambda = 12 (Table 2), EA = 2.9e6 N: -0.54 % from
+    Measured (docs/elastic-blade.md): at lambda = 12 (Table 2), EA = 2.9e6 N: -0.54 % from
     Coriolis; EA = 1e9 N: -1.6e-5. Asserted loosely: the sign, and the size
     bracket [0.1 %, 2 %] for the soft strip, < 1e-4 for the stiff one.
     """

@@ -38,7 +38,7 @@ def test_all_modes_reproduce_the_full_model():
 def test_truncated_modes_converge():
     """Truncation error decreases with the mode count (3 elements, forward flight mu = 0.15).
     Measured: 3 modes 1.6, 6 modes 0.23, 10 modes 0.08 (max relative harmonic error of flap,
-    lag, pitch, tip deflections); on the 8-element AS350-class hover case (README.md ("Elastic blades"))
+    lag, pitch, tip deflections); on the 8-element AS350-class hover case (docs/elastic-blade.md)
     6 / 10 / 16 modes give 1.2e-2 / 8e-3 / 2.8e-3."""
     p = dict(P, **{"rotor.blade.elements": 3, "solver.steps_per_rev": 16, "solver.harmonics": 4})
     full = RotorModel(p).solve_periodic()

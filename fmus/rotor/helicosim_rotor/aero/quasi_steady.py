@@ -17,7 +17,7 @@ eq. (23) D = rho b cd0 U_T^2 and eq. (24) is the moment about the pitch axis.
 theta is the total section pitch from the B frame (control + twist + elastic),
 theta_dot its rate.
 
-Choices the paper leaves open (documented in the README):
+Choices the paper leaves open (documented in docs/rotor.md):
 - The lift acts perpendicular to the relative wind, so it tilts backward by the
   inflow angle U_P/U_T: F_y = -L_circ U_P/U_T (induced drag). This is the
   classical blade-element model (Johnson, Helicopter Theory, ch. 5).

@@ -2,7 +2,7 @@
 
 Turns `rotor.*` / `rotor.root.*` / `rotor.blade.*` keys into the BladeSections,
 RootConfig and BladeStructure of the finite-element blade (Xiong & Yu sections
-2.2-2.5; the hinge chain of eq. 8). Key reference: README.md ("Elastic blades").
+2.2-2.5; the hinge chain of eq. 8). Key reference: docs/elastic-blade.md and docs/scenarios.md.
 """
 from __future__ import annotations
 
