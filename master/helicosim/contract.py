@@ -87,22 +87,6 @@ def fuselage_table_markdown() -> str:
     return "\n".join(lines) + "\n"
 
 
-BEGIN_MARK = "<!-- BEGIN generated: python -m helicosim.contract -->\n"
-END_MARK = "<!-- END generated -->"
-
-
-def update_table(doc_path) -> None:
-    """Rewrite the generated contract table between the markers of a Markdown file."""
-    doc_path = Path(doc_path)
-    text = doc_path.read_text(encoding="utf-8")
-    i = text.index(BEGIN_MARK) + len(BEGIN_MARK)
-    j = text.index(END_MARK, i)
-    doc_path.write_text(text[:i] + fuselage_table_markdown() + text[j:], encoding="utf-8")
-
-
 if __name__ == "__main__":
-    import sys
-    if len(sys.argv) == 3 and sys.argv[1] == "--update":
-        update_table(sys.argv[2])
-    else:
-        print(fuselage_table_markdown(), end="")
+    from .docgen import main
+    main("helicosim.contract", fuselage_table_markdown)

@@ -15,13 +15,12 @@ default MCAP path `results/<scenario stem>.mcap` is relative to the current dire
 
 from __future__ import annotations
 
-import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from helicosim_fmi import schema
+from helicosim_fmi import schema, toml_input
 from helicosim_fmi.schema import Key, at_least, between, positive
 from helicosim_rotor import parameters as rotor_schema
 
@@ -154,31 +153,9 @@ def parse_set(item: str) -> tuple[str, Any]:
     return key, value
 
 
-def _toml_error(path, exc: tomllib.TOMLDecodeError) -> InputError:
-    msg = str(exc)
-    m = re.search(r"\(at line (\d+), column (\d+)\)", msg)
-    where = f"line {m.group(1)}" if m else None
-    text = re.sub(r"\s*\(at line \d+, column \d+\)", "", msg) or "malformed TOML"
-    if m:
-        text = f"malformed TOML: {text} (column {m.group(2)})"
-    else:
-        text = f"malformed TOML: {text}"
-    return InputError(path, where, text)
-
-
 def read_toml(path: Path) -> tuple[str, dict]:
     """Read a TOML file; missing/unreadable/malformed files raise InputError."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, None, "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read file ({exc.__class__.__name__}: {exc})") from None
-    try:
-        return text, tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise _toml_error(path, exc) from None
+    return toml_input.read(path)
 
 
 def load_scenario(path, overrides: list[str] | tuple[str, ...] = (), purpose: str = "run",
@@ -202,10 +179,7 @@ def load_scenario_data(data, overrides: list[str] | tuple[str, ...] = (), purpos
     cwd = Path.cwd() if cwd is None else Path(cwd)
     if isinstance(data, str):
         name, text = "<string>", data
-        try:
-            tree = tomllib.loads(data)
-        except tomllib.TOMLDecodeError as exc:
-            raise _toml_error(name, exc) from None
+        tree = toml_input.loads(data, name)
     elif isinstance(data, dict):
         name, tree = "<dict>", data
         text = "\n".join(f"{k} = {v!r}" for k, v in data.items())
@@ -288,24 +262,8 @@ def key_reference_markdown() -> str:
     return schema.markdown_table(SCHEMA)
 
 
-BEGIN_MARK = "<!-- BEGIN generated: python -m helicosim.scenario -->\n"
-END_MARK = "<!-- END generated -->"
-
-
-def update_key_reference(doc_path) -> None:
-    """Rewrite the generated key table between the markers of a Markdown file."""
-    doc_path = Path(doc_path)
-    text = doc_path.read_text(encoding="utf-8")
-    i = text.index(BEGIN_MARK) + len(BEGIN_MARK)
-    j = text.index(END_MARK, i)
-    doc_path.write_text(text[:i] + key_reference_markdown() + text[j:], encoding="utf-8")
-
-
 if __name__ == "__main__":
     # python -m helicosim.scenario              -> print the key table
     # python -m helicosim.scenario --update DOC -> rewrite the table in DOC (docs/scenarios.md)
-    import sys
-    if len(sys.argv) == 3 and sys.argv[1] == "--update":
-        update_key_reference(sys.argv[2])
-    else:
-        print(key_reference_markdown(), end="")
+    from .docgen import main
+    main("helicosim.scenario", key_reference_markdown)

@@ -17,7 +17,14 @@ def fake_module(monkeypatch, name, **attrs):
     for k, v in attrs.items():
         setattr(mod, k, v)
     monkeypatch.setitem(sys.modules, name, mod)
+    parent, _, child = name.rpartition(".")
+    if parent in sys.modules:   # `from . import child` reads the package attribute
+        monkeypatch.setattr(sys.modules[parent], child, mod, raising=False)
     return mod
+
+
+ELASTIC = '[rotor.blade]\nmodel = "elastic"\nEI_flap = 2.5e4\nEI_lag = 4e5\nGJ = 2.5e4\nEA = 1e8\n'
+
 
 
 def run(argv, capsys):
@@ -97,7 +104,7 @@ def test_modes_dispatches_scenarios_and_airframes(tmp_path, monkeypatch, capsys)
     sc.write_text('configuration = "rigid-hub"\n[rotor]\nomega = 30.0\n')
     code, _, err = run(["modes", sc], capsys)      # rigid blades have no FE modes
     assert code == 2 and "rotor.blade.model" in err and "s.toml" in err
-    sc.write_text('configuration = "rigid-hub"\n[rotor]\nomega = 30.0\n[rotor.blade]\nmodel = "elastic"\n')
+    sc.write_text('configuration = "rigid-hub"\n[rotor]\nomega = 30.0\n' + ELASTIC)
     assert run(["modes", sc], capsys)[0] == 0
     params, omegas, summary, campbell = got["rotor"]
     assert params == rotor_parameters(load_scenario(sc, purpose="modes")) and omegas == [30.0]
@@ -125,7 +132,7 @@ def test_airframe_rule():
 def test_missing_optional_modules_exit_1_with_a_clear_message(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "helicosim_rotor.cli_modes", None)  # import fails
     sc = tmp_path / "s.toml"
-    sc.write_text('configuration = "rigid-hub"\n[rotor.blade]\nmodel = "elastic"\n')
+    sc.write_text('configuration = "rigid-hub"\n' + ELASTIC)
     code, _, err = run(["modes", sc], capsys)
     assert code == 1 and "helicosim_rotor.cli_modes" in err and "Traceback" not in err
 
