@@ -89,7 +89,7 @@ def tables():
 
 def timing():
     from helicosim_rotor.cli_modes import compute_modes
-    from helicosim_rotor import harmonics
+    from helicosim_rotor.fmi import fourier
     from helicosim_rotor.kinematics import HubMotion
     from helicosim_rotor.rotor import RotorModel
 
@@ -105,7 +105,7 @@ def timing():
     for n in (4, 8, 16, 32):
         m = RotorModel(dict(base, **{"rotor.blade.elements": n}))
         b = m.blade
-        psi = harmonics.grid(m.nt)
+        psi = fourier.grid(m.nt)
         env = m.environment(psi / m.omega, HubMotion.still((m.nt,)), 0.05)
         q = b.initial_guess(env)
         z = np.zeros_like(q)

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from helicosim.scenario import load_scenario, rotor_parameters
+from helicosim_rotor.fmi import fourier  # noqa: E402
 from helicosim_rotor.rotor import RotorModel
 
 REPO = Path(__file__).resolve().parents[1]
@@ -89,7 +90,7 @@ def sweep(flight: str, with_32: bool) -> None:
         t0 = time.perf_counter()
         sol = RotorModel(p).solve_periodic()
         dt = time.perf_counter() - t0
-        m, c, s = sol.blades[0]["tip_flap"]
+        m, c, s = fourier.split(sol.blade_quantity("tip_flap")[0])
         rows.append((n, dt, sol.nit, m, float(np.hypot(c[0], s[0])), sol.thrust))
         print(f"{n:8d} {dt:9.2f} {sol.nit:6d} {sol.njev:5d} {m:18.8f} {rows[-1][4]:14.8f} {sol.thrust:11.2f}")
     n = np.array([r[0] for r in rows], float)

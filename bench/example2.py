@@ -31,7 +31,7 @@ sys.path.insert(0, str(REPO / "tests" / "blade"))
 from example2_model import (NP2, Example2Beam, closed_form_omega1, collocation_times, mirror,  # noqa: E402
                             periodic_solution, richardson, symmetric_branch, time_march)
 from test_example2 import amplitude, harmonic_balance, rel_diff  # noqa: E402
-from helicosim_rotor.harmonics import coefficients  # noqa: E402
+from helicosim_rotor.fmi import fourier  # noqa: E402
 
 
 def timed(fun, *a, **k):
@@ -79,7 +79,7 @@ def main(argv=None):
     w_hb_f = hb.evaluate(c, tf)[:, i]
     print(f"\nperiodic solver: {per.message}, corrections "
           + " ".join(f"{s:.1e}" for s in per.step_history))
-    mean, cs, sn = coefficients(w_per, 8)
+    mean, cs, sn = fourier.split(fourier.from_samples(w_per, 8))
     print(f"mid-span deflection (periodic, nt = {nt}): max {w_hb_f.max():.5f} m, min {w_hb_f.min():.5f} m "
           f"(continuous, from the HB series), amplitude (max-min)/2 {amplitude(w_hb_f):.5f} m, mean {mean:.5f} m")
     print("  harmonics k: amplitude [m] / phase of sin(k Omega t + phase) [deg]")

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from helicosim_rotor import harmonics
+from helicosim_rotor.fmi import fourier
 from helicosim_rotor.kinematics import HubMotion
 from helicosim_rotor.rotor import RotorModel
 
@@ -30,7 +30,7 @@ def test_stiff_elastic_blade_reproduces_rigid_flapping():
     rig = RotorModel(dict(BASE, **{"rotor.blade.model": "rigid"})).solve_periodic()
     ela = RotorModel(dict(BASE, **STIFF)).solve_periodic()
     assert rig.success and ela.success
-    br, be = rig.blades[0]["flap"], ela.blades[0]["flap"]
+    br, be = (fourier.split(s.blade_quantity("flap")[0]) for s in (rig, ela))
     for k, (x, y) in enumerate(((br[0], be[0]), (br[1][0], be[1][0]), (br[2][0], be[2][0]))):
         assert y == pytest.approx(x, rel=5e-3), k
     # hub loads: thrust from the two models agree to the same order
@@ -48,7 +48,7 @@ def test_jacobians_match_complex_step_of_residual():
                                "rotor.blade.aero_points": 3, "solver.steps_per_rev": 8, "solver.harmonics": 3})
     m = RotorModel(p)
     b = m.blade
-    psi = harmonics.grid(m.nt)
+    psi = fourier.grid(m.nt)
     hub = HubMotion(*(0.01 * np.random.default_rng(k).standard_normal((m.nt, 3)) for k in range(6)))
     env = m.environment(psi / m.omega, hub, 0.05)
     rng = np.random.default_rng(0)
@@ -80,7 +80,7 @@ def test_vacuum_hover_is_steady_state():
     sol = RotorModel(p).solve_periodic()
     assert sol.success
     for name in ("flap", "tip_flap", "tip_lag"):
-        mean, c, s = sol.blades[0][name]
+        mean, c, s = fourier.split(sol.blade_quantity(name)[0])
         assert np.max(np.abs(c)) + np.max(np.abs(s)) < 1e-10 * max(abs(mean), 1e-3)
 
 

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from helicosim_rotor.fmi import fourier
 from helicosim_rotor.rotor import RotorModel
 from test_elastic_blade import BASE, STIFF
 
@@ -15,7 +16,7 @@ KEYS = ("flap", "lag", "pitch", "tip_flap", "tip_lag")
 def rel_err(red, full):
     out = []
     for k in KEYS:
-        a, b = red.blades[0][k], full.blades[0][k]
+        a, b = fourier.split(red.blade_quantity(k)[0]), fourier.split(full.blade_quantity(k)[0])
         d = max(abs(a[0] - b[0]), np.max(np.abs(a[1] - b[1])), np.max(np.abs(a[2] - b[2])))
         s = max(abs(b[0]), np.max(np.abs(b[1])), np.max(np.abs(b[2])))
         out.append(d / s)

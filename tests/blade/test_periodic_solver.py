@@ -1,4 +1,4 @@
-"""The periodic solver on elastic blades (periodic.py, rotor.py): its linear-solver paths,
+"""The periodic solver on elastic blades (periodic.py, linear_solvers.py, rotor.py): its linear-solver paths,
 the one-blade reduction, chord steps, quadratic convergence and determinism.
 
 Every check compares two different numerical paths to the same discrete periodic
@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from helicosim.scenario import load_scenario, rotor_parameters
-from helicosim_rotor import periodic
+from helicosim_rotor import linear_solvers, periodic
+from helicosim_rotor.fmi import contract, fourier
 from helicosim_rotor.rotor import RotorModel
 
 REPO = Path(__file__).resolve().parents[2]
@@ -40,11 +41,12 @@ JUNCTION[:, 6] = [1e-5, 0.0, 0.0, 0.0, 0.0, 2e-5]
 
 
 def hub_vector(sol):
-    return np.concatenate([np.r_[m, c, s] for m, c, s in sol.hub_loads.values()])
+    return sol.hub_loads.ravel()
 
 
 def tip_vector(sol):
-    return np.concatenate([np.r_[m, c, s] for b in sol.blades for m, c, s in (b["tip_flap"], b["tip_lag"])])
+    q = [contract.BLADE_QUANTITIES.index(n) for n in ("tip_flap", "tip_lag")]
+    return sol.blades[:, q].ravel()
 
 
 def agree(a, b, rel=1e-8):
@@ -75,8 +77,8 @@ def test_krylov_paths_agree_with_the_direct_solve(monkeypatch, limits):
     # preconditioner) reach the same periodic solution as the direct dense solve.
     p = scenario_params("forward", **SMALL)
     direct = RotorModel(p).solve_periodic(JUNCTION)
-    monkeypatch.setattr(periodic, "DIRECT_LIMIT", limits[0])
-    monkeypatch.setattr(periodic, "DENSE_LIMIT", limits[1])
+    monkeypatch.setattr(linear_solvers, "DIRECT_LIMIT", limits[0])
+    monkeypatch.setattr(linear_solvers, "DENSE_LIMIT", limits[1])
     krylov = RotorModel(p).solve_periodic(JUNCTION)
     assert direct.success and krylov.success
     agree(direct, krylov)
@@ -91,14 +93,14 @@ def test_banded_preconditioner_is_exact_for_azimuth_independent_coefficients():
     A, B, C = (np.broadcast_to(rng.standard_normal((n, n)) + 5 * np.eye(n), (nt, n, n)) for _ in range(3))
     J = pb.blade_jacobian(A, B, C)
     v = rng.standard_normal(nt * n)
-    for M in (pb.banded_preconditioner(A, B, C, 2), pb.averaged_preconditioner(A, B, C)):
+    for M in (linear_solvers.banded_preconditioner(pb, A, B, C, 2), linear_solvers.averaged_preconditioner(pb, A, B, C)):
         assert np.max(np.abs(M(J @ v) - v)) < 1e-10 * np.max(np.abs(v))
     # with azimuthal variation up to 2/rev, bandwidth 2 is exact too (the cyclic corners included)
     psi = 2 * np.pi * np.arange(nt) / nt
     A2 = A + np.einsum("t,ij->tij", np.cos(2 * psi), rng.standard_normal((n, n)))
     B2 = B + np.einsum("t,ij->tij", np.sin(psi), rng.standard_normal((n, n)))
     J2 = pb.blade_jacobian(A2, B2, C)
-    M = pb.banded_preconditioner(A2, B2, C, 2)
+    M = linear_solvers.banded_preconditioner(pb, A2, B2, C, 2)
     assert np.max(np.abs(M(J2 @ v) - v)) < 1e-9 * np.max(np.abs(v))
 
 
@@ -156,7 +158,7 @@ def test_periodic_response_converges_with_the_mesh():
     for n in (4, 8, 16):
         sol = RotorModel(scenario_params("hover", **{"rotor__blade__elements": n,
                                                      "solver__steps_per_rev": 18})).solve_periodic()
-        m, c, s = sol.blades[0]["tip_flap"]
+        m, c, s = fourier.split(sol.blade_quantity("tip_flap")[0])
         vals.append(np.array([m, np.hypot(c[0], s[0])]))
     d1, d2 = np.abs(vals[0] - vals[1]), np.abs(vals[1] - vals[2])
     rate = np.log2(d1 / d2)
@@ -170,7 +172,6 @@ def test_transient_march_stays_on_the_periodic_orbit():
     # and the root lag differ from the periodic ones by e(h) ~ h^2 (required ratio for h/2 > 3,
     # 4 in the limit; measured 6.8e-3 -> 1.9e-3 of the response's peak-to-peak variation, 3.6),
     # and by less than 2 % of that variation at 96 steps/rev.
-    from helicosim_rotor import harmonics
     from helicosim_rotor.kinematics import HubMotion
     fixed = {"flight__inflow__model": "fixed", "flight__inflow__ratio": 0.02}
     p = scenario_params("forward", **SMALL, **fixed, solver__steps_per_rev=48)
@@ -178,10 +179,10 @@ def test_transient_march_stays_on_the_periodic_orbit():
     sol = per.solve_periodic()
     q, lam = per._warm
     nt = per.nt
-    D = harmonics.differentiation_matrix(nt) * per.omega
+    D = fourier.differentiation_matrix(nt) * per.omega
     qd, qdd = np.einsum("tu,bui->bti", D, q), np.einsum("tu,bui->bti", D @ D, q)
     obs = ("tip_flap", "tip_lag", "lag")
-    ref = {o: harmonics.evaluate(*sol.blades[0][o], harmonics.grid(nt), 0) for o in obs}
+    ref = {o: fourier.evaluate(sol.blade_quantity(o)[0], fourier.grid(nt), 0) for o in obs}
     errs = []
     for steps in (48, 96):
         m = RotorModel(dict(p, **{"solver.steps_per_rev": steps}))

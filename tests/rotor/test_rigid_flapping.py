@@ -29,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_flapping import solve_flapping  # noqa: E402
 
 from helicosim_rotor.aero.quasi_steady import Airfoil
+from helicosim_rotor.fmi import fourier
 from helicosim_rotor.parameters import defaults
 from helicosim_rotor.rotor import RotorModel
 
@@ -47,7 +48,7 @@ def model_flapping(mu, theta0, theta_tw, theta1c, theta1s, lam):
               "solver.harmonics": 4, "solver.steps_per_rev": 96, "solver.newton_tolerance": 1e-13})
     m = RotorModel(p)
     m.context = dataclasses.replace(m.context, airfoil=Airfoil(A, 0.0, pitch_axis=0.5))
-    mean, cos, sin = m.solve_periodic().blades[0]["flap"]
+    mean, cos, sin = fourier.split(m.solve_periodic().blade_quantity("flap")[0])
     return np.array([mean, cos[0], sin[0]])
 
 

@@ -5,7 +5,7 @@ The FMU-level checks (modes, rollback, validation) are in test_rotor_fmu.py.
 import numpy as np
 import pytest
 
-from helicosim_rotor.harmonics import coefficients, differentiation_matrix, evaluate, grid
+from helicosim_rotor.fmi import contract, fourier
 from helicosim_rotor.kinematics import HubMotion
 from helicosim_rotor.parameters import ParameterError, defaults
 from helicosim_rotor.rotor import RotorModel
@@ -101,12 +101,13 @@ def test_hub_loads_filter_to_multiples_of_blade_count():
         m = RotorModel(params(FORWARD, {"rotor.blades": nb, "solver.harmonics": 2 * nb + 1}))
         sol = m.solve_periodic()
         T = sol.thrust
-        for name, (mean, cos, sin) in sol.hub_loads.items():
+        for name, (mean, cos, sin) in zip(contract.HUB_LOADS, map(fourier.split, sol.hub_loads)):
             for n in range(1, m.N + 1):
                 if n % nb:
                     assert abs(cos[n - 1]) < 1e-8 * T and abs(sin[n - 1]) < 1e-8 * T, (nb, name, n)
         # and the N_b/rev vibratory loads are really there (not trivially zero)
-        assert np.hypot(sol.hub_loads["Fz"][1][nb - 1], sol.hub_loads["Fz"][2][nb - 1]) > 1e-4 * T
+        _, cos, sin = fourier.split(sol.hub_load("Fz"))
+        assert np.hypot(cos[nb - 1], sin[nb - 1]) > 1e-4 * T
 
 
 def test_reverse_flow_gives_finite_loads():
@@ -116,8 +117,8 @@ def test_reverse_flow_gives_finite_loads():
                              "flight.theta1s": -0.05, "flight.theta1c": 0.0})
     sol = RotorModel(p).solve_periodic()
     assert sol.success
-    for mean, cos, sin in sol.hub_loads.values():
-        assert np.all(np.isfinite(np.r_[mean, cos, sin]))
+    assert sol.hub_loads.shape == (6, 2 * p["solver.harmonics"] + 1)
+    assert np.all(np.isfinite(sol.hub_loads))
     assert 0 < sol.thrust < 1e5
     assert np.max(np.abs(sol.hub_samples[:, :3])) < 2 * abs(sol.thrust) + 1e4
 
@@ -147,14 +148,15 @@ def test_fourier_helpers_round_trip():
     rng = np.random.default_rng(0)
     N, nt = 5, 24
     mean, cos, sin = rng.normal(), rng.normal(size=N), rng.normal(size=N)
-    psi = grid(nt)
-    x = evaluate(mean, cos, sin, psi)
-    m2, c2, s2 = coefficients(x, N)
+    coeffs = fourier.join(mean, cos, sin)
+    psi = fourier.grid(nt)
+    x = fourier.evaluate(coeffs, psi)
+    m2, c2, s2 = fourier.split(fourier.from_samples(x, N))
     assert np.allclose([m2], [mean]) and np.allclose(c2, cos) and np.allclose(s2, sin)
     # derivatives: spectral differentiation of the samples equals the analytic derivative
-    D = differentiation_matrix(nt)
-    assert np.allclose(D @ x, evaluate(mean, cos, sin, psi, 1))
-    assert np.allclose(D @ D @ x, evaluate(mean, cos, sin, psi, 2))
+    D = fourier.differentiation_matrix(nt)
+    assert np.allclose(D @ x, fourier.evaluate(coeffs, psi, 1))
+    assert np.allclose(D @ D @ x, fourier.evaluate(coeffs, psi, 2))
 
 
 def test_vacuum_rotor_has_no_thrust_and_no_inflow():

@@ -25,10 +25,12 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .parameters import H_MAX, MAX_BLADES, PARAMETERS, ParameterError, defaults
-from .rotor import JUNCTION, LOADS, OBSERVABLES, RotorModel
+from .fmi import contract, fourier
+from .rotor import RotorModel
 from .kinematics import HubMotion
 
 NCOEF = 1 + 2 * H_MAX
+JUNCTION, LOADS, OBSERVABLES = contract.JUNCTION, contract.HUB_LOADS, contract.BLADE_QUANTITIES
 
 
 def coefficient_names(base: str) -> list[str]:
@@ -175,17 +177,10 @@ class RotorSlave(Fmi2Slave):
         s["scalars"]["residual"] = float(sol.step_history[-1]) if sol.step_history else 0.0
         if not sol.success:
             self._fail(f"periodic rotor response: {sol.message}")
-        hp = s["hub_periodic"]
-        hp[:] = 0.0
-        for i, L in enumerate(LOADS):
-            mean, cos, sin = sol.hub_loads[L]
-            hp[i, 0], hp[i, 1:N + 1], hp[i, H_MAX + 1:H_MAX + 1 + N] = mean, cos, sin
+        s["hub_periodic"][:] = fourier.pack(sol.hub_loads)
         bp = s["blade_periodic"]
         bp[:] = 0.0
-        for k, blade in enumerate(sol.blades):
-            for i, q in enumerate(OBSERVABLES):
-                mean, cos, sin = blade[q]
-                bp[k, i, 0], bp[k, i, 1:N + 1], bp[k, i, H_MAX + 1:H_MAX + 1 + N] = mean, cos, sin
+        bp[:m.nb] = fourier.pack(sol.blades)
         sc = s["scalars"]
         sc["thrust"], sc["inflow_induced"] = sol.thrust, sol.lambda_i
         sc["inflow_ratio"], sc["mu"] = sol.lambda_total, sol.mu

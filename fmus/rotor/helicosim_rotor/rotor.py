@@ -10,28 +10,32 @@ in time.
 Blade k (k = 0..N_b-1 here, 1-based in all outputs) sits at psi_k = Omega t +
 2 pi k / N_b. Its loads are summed in R0 through the frame orientation of eq. (1)
 (with the hub rotation) to give the hub loads on the fuselage.
+
+This module is the model (environment of the blades, hub motion, hub loads, the periodic
+and transient drivers). The rest lives by concern: the one-blade reduction in
+blade_symmetry.py, the quasi-static start of a transient in transient_start.py, the
+state carried between solves in solver_state.py, the periodic Newton solver in
+periodic.py (its linear solves in linear_solvers.py), the time march in transient.py.
+Periodic quantities are Fourier coefficient arrays in the shared layout (fmi.fourier),
+named by the junction contract (fmi.contract).
 """
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import complex_step, harmonics
+from . import blade_symmetry, solver_state
 from .aero.quasi_steady import Airfoil
 from .blade.base import BladeEnvironment, Controls, RotorContext
 from .blade.rigid import RigidBlade
+from .fmi import contract, fourier
 from .inflow import InflowModel
 from .kinematics import HubMotion, frame_kinematics
 from .parameters import H_MAX, MAX_BLADES, ParameterError, validate
 from .periodic import PeriodicProblem, solve_periodic
 from .transient import GeneralizedAlpha
-
-JUNCTION = ("x", "y", "z", "rx", "ry", "rz")
-LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-OBSERVABLES = ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag",
-               "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist")
+from .transient_start import quasi_static_equilibrium
 
 
 def build_blade(p: dict):
@@ -53,13 +57,16 @@ def build_blade(p: dict):
 
 @dataclass
 class PeriodicSolution:
-    """One period of rotor response and hub loads (the periodic exchange)."""
+    """One period of rotor response and hub loads (the periodic exchange).
+
+    Periodic quantities are coefficient arrays in the shared Fourier layout
+    [mean, cos_1..cos_N, sin_1..sin_N] (fmi.fourier)."""
     success: bool
     message: str
     nit: int
     step_history: list
-    hub_loads: dict          # name -> (mean, cos[N], sin[N]) in R0
-    blades: list             # per blade: name -> (mean, cos, sin), functions of blade 1's azimuth
+    hub_loads: np.ndarray    # (6, 2N+1) in R0, contract.HUB_LOADS order
+    blades: np.ndarray       # (N_b, len(contract.BLADE_QUANTITIES), 2N+1), functions of blade 1's azimuth
     thrust: float            # period-mean aerodynamic thrust [N]
     lambda_i: float          # mean induced inflow ratio
     lambda_total: float
@@ -67,6 +74,14 @@ class PeriodicSolution:
     psi: np.ndarray          # collocation azimuths
     hub_samples: np.ndarray  # (n_t, 6) hub loads at the collocation azimuths
     njev: int = 0            # linearizations taken (nit minus the chord steps)
+
+    def hub_load(self, name: str) -> np.ndarray:
+        """Coefficients (2N+1,) of one hub load, name in contract.HUB_LOADS."""
+        return self.hub_loads[contract.HUB_LOADS.index(name)]
+
+    def blade_quantity(self, name: str) -> np.ndarray:
+        """Coefficients (N_b, 2N+1) of one blade output, name in contract.BLADE_QUANTITIES."""
+        return self.blades[:, contract.BLADE_QUANTITIES.index(name)]
 
 
 class RotorModel:
@@ -95,10 +110,7 @@ class RotorModel:
             # air relative to the helicopter: x aft, down through a forward-tilted disk
             air_velocity_R0=np.array([V * np.cos(aF), 0.0, -V * np.sin(aF)]))
         self.blade = build_blade(p)
-        # collocation grid: a multiple of N_b so that every blade sees the same discrete
-        # problem shifted by whole steps (fixed-frame filtering holds to round-off)
-        steps = p["solver.steps_per_rev"]
-        self.nt = self.nb * int(np.ceil(steps / self.nb))
+        self.nt = blade_symmetry.grid_size(p["solver.steps_per_rev"], self.nb)
         self._warm = None               # (q, lambda0) of the last periodic solution
         self._preconditioners = {}      # kept GMRES preconditioners, per number of solved blades
         self._linearization = {}        # last converged Linearization, per number of solved blades
@@ -119,13 +131,11 @@ class RotorModel:
         return BladeEnvironment(psi=psi, frame=frame, air=air, lambda0=lambda0, rotor=self.context)
 
     def hub_from_coefficients(self, junction: np.ndarray, psi: np.ndarray) -> HubMotion:
-        """Hub motion at azimuths psi from junction coefficients (6, 1 + 2 N)."""
-        N = (junction.shape[1] - 1) // 2
-        mean, cos, sin = junction[:, 0], junction[:, 1:N + 1], junction[:, N + 1:]
+        """Hub motion at azimuths psi from junction coefficients (6, 1 + 2 N), contract.JUNCTION order."""
         w = self.omega
-        d0 = harmonics.evaluate(mean, cos, sin, psi, 0).T
-        d1 = w * harmonics.evaluate(mean, cos, sin, psi, 1).T
-        d2 = w * w * harmonics.evaluate(mean, cos, sin, psi, 2).T
+        d0 = fourier.evaluate(junction, psi, 0).T
+        d1 = w * fourier.evaluate(junction, psi, 1).T
+        d2 = w * w * fourier.evaluate(junction, psi, 2).T
         return HubMotion(d0[:, :3], d0[:, 3:], d1[:, :3], d1[:, 3:], d2[:, :3], d2[:, 3:])
 
     def _loads_R0(self, q, qd, qdd, env) -> np.ndarray:
@@ -139,28 +149,24 @@ class RotorModel:
     def _observables(self, q, qd, qdd, env) -> dict:
         obs = self.blade.observables(q, qd, qdd, env)
         shape = np.shape(env.psi)
-        return {name: np.asarray(obs.get(name, np.zeros(shape)), dtype=float) for name in OBSERVABLES}
+        return {name: np.asarray(obs.get(name, np.zeros(shape)), dtype=float)
+                for name in contract.BLADE_QUANTITIES}
 
     # -- periodic ---------------------------------------------------------------------
     def blade_symmetric(self, junction: np.ndarray) -> bool:
-        """True when every blade sees the same motion shifted by 1/N_b rev: the junction motion
-        has only the mean and multiples of N_b per rev (identical blades, fixed-frame hub)."""
+        """True when every blade sees the same motion shifted by 1/N_b rev (blade_symmetry.py)."""
         if not self.use_blade_symmetry or self.nb == 1:
             return self.nb == 1
-        N = (junction.shape[1] - 1) // 2
-        other = np.array([n % self.nb != 0 for n in range(1, N + 1)], dtype=bool)
-        return not (np.any(junction[:, 1:N + 1][:, other]) or np.any(junction[:, N + 1:][:, other]))
+        return blade_symmetry.passage_harmonics_only(junction, self.nb)
 
     def solve_periodic(self, junction: np.ndarray | None = None) -> PeriodicSolution:
         """Periodic response to junction motion coefficients (6, 1 + 2 N) (None: hub still).
 
         When the junction motion carries only blade-passage harmonics (what the master's
-        default filter exchanges), blade k's response is blade 1's delayed by k/N_b rev,
-        q_k(t) = q_1(t + k T / N_b): only blade 1 is solved (thrust counted N_b times in
-        the inflow balance) and the others are its shifts on the grid (n_t is a multiple
-        of N_b, so the shift is exact). Otherwise all blades are solved together."""
+        default filter exchanges), only blade 1 is solved and the others are its shifts
+        (blade_symmetry.py); otherwise all blades are solved together."""
         nt, nb, n = self.nt, self.nb, self.blade.ndof
-        psi = harmonics.grid(nt)
+        psi = fourier.grid(nt)
         t = psi / self.omega
         if junction is None:
             junction = np.zeros((6, 1 + 2 * self.N))
@@ -204,27 +210,20 @@ class RotorModel:
             # data, no reference cycles through the model
             self._linearization = {ns: res.linearization.rebound()}
         if sym and nb > 1:
-            shift = nt // nb
-            res.q = np.stack([np.roll(res.q[0], -k * shift, axis=0) for k in range(nb)])
-            res.qd, res.qdd = (np.stack([np.roll(a[0], -k * shift, axis=0) for k in range(nb)])
-                               for a in (res.qd, res.qdd))
+            res.q, res.qd, res.qdd = (blade_symmetry.all_blades(a[0], nb) for a in (res.q, res.qd, res.qdd))
         if res.success:
             self._warm = (res.q.copy(), res.lambda0)
         env_real.lambda0 = res.lambda0
         hub_samples = self._loads_R0(res.q, res.qd, res.qdd, env_real)        # (nt, 6)
         _, thrust = self.blade.residual(res.q, res.qd, res.qdd, env_real)
-        obs = self._observables(res.q, res.qd, res.qdd, env_real)             # (nb, nt)
-        N = self.N
-        hub_loads = {}
-        for i, name in enumerate(LOADS):
-            hub_loads[name] = harmonics.coefficients(hub_samples[:, i], N)
-        blades = []
-        for k in range(nb):
-            blades.append({name: harmonics.coefficients(obs[name][k], N) for name in OBSERVABLES})
+        obs = self._observables(res.q, res.qd, res.qdd, env_real)             # name -> (nb, nt)
+        samples = np.stack([obs[name] for name in contract.BLADE_QUANTITIES], axis=1)   # (nb, nq, nt)
         lam = float(np.real(res.lambda0))
         return PeriodicSolution(
             success=res.success, message=res.message, nit=res.nit, step_history=res.step_history,
-            hub_loads=hub_loads, blades=blades, thrust=float(np.sum(np.mean(np.real(thrust), axis=1))),
+            hub_loads=fourier.from_samples(hub_samples, self.N, axis=0),
+            blades=fourier.from_samples(samples, self.N, axis=-1),
+            thrust=float(np.sum(np.mean(np.real(thrust), axis=1))),
             lambda_i=lam, lambda_total=self.inflow.mu_z + lam, mu=self.mu, psi=psi, hub_samples=hub_samples,
             njev=res.njev)
 
@@ -251,27 +250,13 @@ class RotorModel:
     # -- transient --------------------------------------------------------------------
     def start_transient(self, t0: float = 0.0, rho_inf: float = 0.9, hub: HubMotion | None = None):
         """Start at rest in the rotating frame, in quasi-static equilibrium at t0
-        (R(q, 0, 0) = 0: centrifugal stretch, coning, elastic deflection under the t0 loads),
-        so the march begins from a deformed state instead of an impulsive load on the
-        undeformed blade (which a stiff axial DOF turns into a violent start)."""
-        n = self.blade.ndof
-        z = np.zeros((self.nb, n))
+        (transient_start.py)."""
+        z = np.zeros((self.nb, self.blade.ndof))
         lam = self._initial_lambda()
         q = z.copy()
-        if n:
+        if self.blade.ndof:
             env = self.environment(np.asarray(t0), hub or HubMotion.still(), lam)
-            for _ in range(50):
-                R, _ = self.blade.residual(q, z, z, env)
-                if hasattr(self.blade, "jacobians"):
-                    K = self.blade.jacobians(q, z, z, env)[0][0]
-                else:
-                    K = complex_step.columns(lambda e: self.blade.residual(q + e, z, z, env)[0], n)
-                dq = -np.linalg.solve(K, R[..., None])[..., 0]
-                q = q + dq
-                if np.max(np.abs(dq)) <= 1e-12 * (1.0 + np.max(np.abs(q))):
-                    break
-            if not np.all(np.isfinite(q)):
-                q = z.copy()
+            q = quasi_static_equilibrium(self.blade, env, self.nb)
         self.transient = {"t": float(t0), "q": q, "qd": z.copy(), "qdd": z.copy(), "a": z.copy(),
                           "lambda0": lam, "rho_inf": rho_inf}
 
@@ -321,19 +306,11 @@ class RotorModel:
 
     # -- state ------------------------------------------------------------------------
     def get_state(self):
-        state = copy.deepcopy({"warm": self._warm, "transient": self.transient})
-        # the kept preconditioners steer the Krylov iterations, so they are part of the state
-        # (rollback then repeats a solve bit for bit); they are immutable once built, so a
-        # shallow copy of the dictionaries is a faithful snapshot
-        state["preconditioners"] = {k: dict(v) for k, v in self._preconditioners.items()}
-        state["linearization"] = dict(self._linearization)      # also immutable once built
-        return state
+        """A snapshot of what carries from one solve to the next (solver_state.py)."""
+        return solver_state.snapshot(self)
 
     def set_state(self, state):
-        self._warm = copy.deepcopy(state["warm"])
-        self.transient = copy.deepcopy(state["transient"])
-        self._preconditioners = {k: dict(v) for k, v in state.get("preconditioners", {}).items()}
-        self._linearization = dict(state.get("linearization", {}))
+        solver_state.restore(self, state)
 
 
-__all__ = ["RotorModel", "PeriodicSolution", "JUNCTION", "LOADS", "OBSERVABLES", "MAX_BLADES", "H_MAX"]
+__all__ = ["RotorModel", "PeriodicSolution", "build_blade"]
