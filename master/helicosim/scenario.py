@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from helicosim_fmi import schema, toml_input
+from helicosim_fmi.contract import H_MAX
 from helicosim_fmi.schema import Key, at_least, between, positive
 from helicosim_rotor import parameters as rotor_schema
 
@@ -87,12 +88,16 @@ def _rule_fuselage(values, err, purpose):
             err("fuselage", "give fuselage.airframe or fuselage.fmu, not both")
 
 
-def _rule_omega_run(values, err, purpose):
-    if purpose == "run" and not values["rotor.omega"] > 0:
-        err("rotor.omega", "must be > 0 for cosim run")
+def _rule_harmonics(values, err, purpose):
+    # the exchange must carry the N_b/rev hub loads and the (N_b +- 1)/rev blade harmonics
+    # that feed them (the rotor itself runs with any N)
+    n, nb, hmax = values["solver.harmonics"], values["rotor.blades"], H_MAX
+    if n < 2 * nb + 1:
+        err("solver.harmonics", f"must be >= 2*rotor.blades+1 = {2 * nb + 1} (got {n}); "
+            f"at most {hmax} harmonics exist, so at most {(hmax - 1) // 2} blades")
 
 
-PURPOSE_RULES: list[Callable] = [_rule_fuselage, _rule_omega_run]
+PURPOSE_RULES: list[Callable] = [_rule_harmonics, _rule_fuselage]
 
 
 # --------------------------------------------------------------------------- data object
@@ -221,7 +226,8 @@ def _load(path: Path, scenario_file: str, text: str, tree: dict, overrides, purp
     master = {k: schema.coerce(KEYS[k], v, err) for k, v in flat.items() if k not in rotor_schema.BY_NAME}
     values = schema.fill_defaults(MASTER_KEYS, master, err)
     # the rotor's keys: validated (and their defaults derived) by the rotor's own schema
-    values.update(rotor_schema.validate({k: v for k, v in flat.items() if k in rotor_schema.BY_NAME}, err))
+    values.update(rotor_schema.validate({k: v for k, v in flat.items() if k in rotor_schema.BY_NAME}, err,
+                                        rotating=purpose == "run"))
 
     # paths: file keys relative to the scenario folder, --set ones to the cwd
     for key in PATH_KEYS:

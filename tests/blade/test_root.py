@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from helicosim_rotor.blade.hinge_chain import RootGeometry
-from helicosim_rotor.blade.section import BladeInputError, BladeSections
+from helicosim_fmi.errors import InputError
+from helicosim_rotor.blade.section import BladeSections
 from helicosim_rotor.blade.structure import BladeStructure, RootConfig
 
 R, M = 5.0, 8.0
@@ -83,14 +84,14 @@ def test_steady_stretch_exact():
 
 
 def test_bad_input():
-    with pytest.raises(BladeInputError) as ex:
+    with pytest.raises(InputError) as ex:
         BladeSections.uniform(mass_per_length=-1, radius=R, **STIFF)
     assert ex.value.key == "rotor.blade.mass_per_length"
-    with pytest.raises(BladeInputError) as ex:
+    with pytest.raises(InputError) as ex:
         BladeSections.table([dict(r=1.0, mass_per_length=1, EI_flap=1, EI_lag=1, GJ=1, EA=1),
                              dict(r=0.5, mass_per_length=1, EI_flap=1, EI_lag=1, GJ=1, EA=1)], radius=R)
     assert "increasing" in ex.value.message
-    with pytest.raises(BladeInputError) as ex:
+    with pytest.raises(InputError) as ex:
         BladeSections.table([dict(r=1.0, mass=1)], radius=R)
     assert ex.value.key == "rotor.blade.sections[0].mass"
 

@@ -28,9 +28,10 @@ from pythonfmu.variables import Boolean, Integer, Real, String
 from .fmi import InputError, contract, fourier, slave_state
 from .kinematics import HubMotion
 from .parameters import KEYS, start_values, validate
-from .rotor import OBSERVABLES, RotorModel
+from .rotor import RotorModel
 
 H_MAX, MAX_BLADES = contract.H_MAX, contract.MAX_BLADES
+OBSERVABLES = contract.BLADE_QUANTITIES
 slave_state.import_whole_package(__package__)
 NCOEF = 1 + 2 * H_MAX
 SCALARS = (("rotor.thrust", "thrust"), ("rotor.inflow_induced", "inflow_induced"),

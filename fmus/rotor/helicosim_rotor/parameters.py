@@ -193,13 +193,6 @@ def _rule_cutout(v, err):
             f"({v['rotor.root_cutout']} >= {v['rotor.radius']})")
 
 
-def _rule_harmonics(v, err):
-    n, nb, hmax = v["solver.harmonics"], v["rotor.blades"], contract.H_MAX
-    if n < 2 * nb + 1:
-        err("solver.harmonics", f"must be >= 2*rotor.blades+1 = {2 * nb + 1} (got {n}); "
-            f"at most {hmax} harmonics exist, so at most {(hmax - 1) // 2} blades")
-
-
 def _rule_steps(v, err):
     if v["solver.steps_per_rev"] <= 2 * v["solver.harmonics"]:
         err("solver.steps_per_rev", f"must be > 2*solver.harmonics = {2 * v['solver.harmonics']}"
@@ -233,15 +226,15 @@ def _rule_elastic_blade(v, err):
         err(exc.key, exc.message)
 
 
-RULES = (_rule_hinge, _rule_cutout, _rule_harmonics, _rule_steps, _rule_rigid_blade_locks,
-         _rule_gyration, _rule_elastic_blade)
+RULES = (_rule_hinge, _rule_cutout, _rule_steps, _rule_rigid_blade_locks, _rule_gyration,
+         _rule_elastic_blade)
 
 
 def _raise(key, message):
     raise InputError(SOURCE, key, message)
 
 
-def validate(values: dict, err=None) -> dict:
+def validate(values: dict, err=None, rotating: bool = True) -> dict:
     """Check a (partial) rotor parameter dict and complete it with the defaults.
 
     Keys absent or None are "not given" and take their default (constant or derived);
@@ -261,6 +254,8 @@ def validate(values: dict, err=None) -> dict:
         if value is not None:
             given[name] = value
     out = fill_defaults(KEYS, given, err)
+    if rotating and not out["rotor.omega"] > 0:
+        err("rotor.omega", f"must be > 0 (got {out['rotor.omega']})")
     for rule in RULES:
         rule(out, err)
     return out
