@@ -156,17 +156,7 @@ def build_fuselage(airframe_toml: str | os.PathLike, outdir: str | os.PathLike =
 
 def check_airframe(airframe_toml) -> None:
     """Parse and assemble the airframe before building, so a bad file is a user error
-    (InputError: one line naming the file, the table/entry and the problem) instead of
-    a pythonfmu failure with a traceback."""
+    (the shared InputError: one line naming the file, the table/entry and the problem)
+    instead of a pythonfmu failure with a traceback."""
     from helicosim_fuselage import FuselageModel, load_airframe
-    from helicosim_fuselage.errors import AirframeError
-
-    from .errors import InputError
-    try:
-        FuselageModel(load_airframe(Path(airframe_toml)))
-    except AirframeError as exc:
-        raise InputError(exc.file, exc.key, exc.message) from None
-
-
-def default_airframes() -> list[Path]:
-    return sorted((FUSELAGE_DIR / "airframes").glob("*.toml"))
+    FuselageModel(load_airframe(Path(airframe_toml)))

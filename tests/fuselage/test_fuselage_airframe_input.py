@@ -1,10 +1,8 @@
-"""Bad airframe input: every error is an AirframeError naming the file and the
+"""Bad airframe input: every error is the shared InputError naming the file and the
 table/entry (standards: one line, file + key + problem)."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
-
 import pytest
 
-from helicosim_fuselage import AirframeError, FuselageModel, load_airframe, parse_airframe
+from helicosim_fuselage import FuselageModel, InputError, load_airframe, parse_airframe
 
 GOOD = """
 [airframe]
@@ -66,7 +64,7 @@ def test_bad_input_names_file_and_key(tmp_path, edit, key, words):
     if key == "airframe":
         # free-free with a hinge: the hub-mgb spring has no torsion -> a mechanism
         text = text.replace("7.3e5]", "0.0]")
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         build(text, tmp_path)
     e = exc.value
     assert e.file == str(tmp_path / "bad.toml")
@@ -76,13 +74,13 @@ def test_bad_input_names_file_and_key(tmp_path, edit, key, words):
 
 
 def test_malformed_toml(tmp_path):
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         build(GOOD + "\n[[springs]\n", tmp_path)
     assert "malformed TOML" in exc.value.message and exc.value.file.endswith("bad.toml")
 
 
 def test_missing_file(tmp_path):
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         load_airframe(tmp_path / "none.toml")
     assert exc.value.message == "file not found"
 
@@ -97,7 +95,7 @@ def test_grounded_mechanism_is_reported(tmp_path):
     text = text.replace('mgb = [0.0, 0.0, -0.85]', 'mgb = [0.0, 0.0, -0.85]\ntail = [5.0, 0.0, 0.0]')
     text += '[[masses]]\nnode = "tail"\nm = 5.0\ninertia = [1.0, 1.0, 1.0]\n'
     text += '[[springs]]\nnodes = ["tail", "mgb"]\nk = [1e6, 1e6, 1e6, 0.0, 0.0, 0.0]\nat = [5.0, 0.0, 0.0]\n'
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         build(text, tmp_path)
     assert exc.value.key == "supports" and "singular" in exc.value.message
 
@@ -105,21 +103,21 @@ def test_grounded_mechanism_is_reported(tmp_path):
 def test_junction_without_stiffness_or_mass(tmp_path):
     text = GOOD.replace('junction = "hub"', 'junction = "free"').replace(
         'mgb = [0.0, 0.0, -0.85]', 'mgb = [0.0, 0.0, -0.85]\nfree = [1.0, 0.0, 0.0]')
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         build(text, tmp_path)
     assert exc.value.key == "airframe.junction" and "neither stiffness nor mass" in exc.value.message
 
 
 def test_error_is_one_line_and_picklable():
     import pickle
-    e = AirframeError("f.toml", "springs[2].k", "must be\n a list")
+    e = InputError("f.toml", "springs[2].k", "must be\n a list")
     assert str(e) == "f.toml: springs[2].k: must be a list"
     e2 = pickle.loads(pickle.dumps(e))
     assert (e2.file, e2.key, e2.message) == (e.file, e.key, e.message)
 
 
 def test_parse_from_string_names_string():
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         parse_airframe("[airframe]\n", "<mem>")
     assert exc.value.file == "<mem>" and exc.value.key == "nodes"
 
@@ -165,7 +163,7 @@ node = "a"
     (lambda t: t + '[damping]\nmodel = "modal"\nalpha = 1.0\n', "damping.alpha", "not used"),
 ])
 def test_bad_beam_input(tmp_path, edit, key, words):
-    with pytest.raises(AirframeError) as exc:
+    with pytest.raises(InputError) as exc:
         build(edit(BEAM), tmp_path)
     assert exc.value.key == key and words in exc.value.message, str(exc.value)
 

@@ -1,12 +1,12 @@
 """Closed-form checks of the mass-spring airframe (issue 2, section 3): frequencies of
 1- and 2-DOF systems, the rigid arms of springs, and the harmonic response."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
 import numpy as np
 import pytest
 
 from helicosim_fuselage import FuselageModel, parse_airframe
 from helicosim_fuselage.modal import modal_analysis
-from helicosim_fuselage.periodic import PeriodicSolver, evaluate
+from helicosim_fuselage.periodic import PeriodicSolver
+from helicosim_fmi import fourier
 
 
 def one_dof(k=4.0e6, m=100.0, c=500.0, inertia=(1.0, 1.0, 1.0)):
@@ -142,19 +142,21 @@ def test_harmonic_response_satisfies_the_equation_of_motion():
     fm[2] = 2e4
     fc[:, 2] = rng.normal(size=nh) * 1e3
     fs[:, 2] = rng.normal(size=nh) * 1e3
-    mean, cos, sin = sol.solve(fm, fc, fs)
-    vc, vs = sol.derivative(cos, sin, 1)
-    ac, as_ = sol.derivative(cos, sin, 2)
+    loads = fourier.join(fm, fc.T, fs.T)
+    disp = sol.solve(loads)
+    vel = fourier.derivative(disp, omega, 1)
+    acc = fourier.derivative(disp, omega, 2)
     for psi in np.linspace(0, 2 * np.pi, 37):
-        x = evaluate(mean, cos, sin, psi)[2]
-        v = evaluate(0 * mean, vc, vs, psi)[2]
-        a = evaluate(0 * mean, ac, as_, psi)[2]
-        f = evaluate(fm, fc, fs, psi)[2]
+        x = fourier.evaluate(disp, psi)[2]
+        v = fourier.evaluate(vel, psi)[2]
+        a = fourier.evaluate(acc, psi)[2]
+        f = fourier.evaluate(loads, psi)[2]
         # residual relative to the load amplitude; round-off level
         assert abs(m * a + c * v + k * x - f) <= 1e-9 * np.abs(fc).sum()
     # closed-form amplitude of harmonic 3
     n = 3
     h = 1.0 / (k - (n * omega)**2 * m + 1j * n * omega * c)
     u = h * (fc[n - 1, 2] - 1j * fs[n - 1, 2])
-    assert cos[n - 1, 2] == pytest.approx(u.real, rel=1e-12)
-    assert sin[n - 1, 2] == pytest.approx(-u.imag, rel=1e-12)
+    _, cos, sin = fourier.split(disp)
+    assert cos[2, n - 1] == pytest.approx(u.real, rel=1e-12)
+    assert sin[2, n - 1] == pytest.approx(-u.imag, rel=1e-12)

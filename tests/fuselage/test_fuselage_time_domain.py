@@ -4,7 +4,8 @@ import numpy as np
 
 from fuselage_paths import AIRFRAMES
 from helicosim_fuselage import FuselageModel, load_airframe, parse_airframe
-from helicosim_fuselage.periodic import PeriodicSolver, evaluate
+from helicosim_fuselage.periodic import PeriodicSolver
+from helicosim_fmi import fourier
 from helicosim_fuselage.transient import NewmarkIntegrator
 
 OMEGA = 40.42
@@ -18,27 +19,28 @@ def hub_load_series(nh, seed=3):
     for n in (1, 3, 6):        # 1/rev and the N_b/rev harmonics of a 3-blade rotor
         fc[n - 1] = rng.normal(size=6) * [800, 800, 1500, 300, 300, 300]
         fs[n - 1] = rng.normal(size=6) * [800, 800, 1500, 300, 300, 300]
-    return fm, fc, fs
+    return fourier.join(fm, fc.T, fs.T)     # (6, 2N+1)
 
 
 def transient_vs_periodic(model, revs, steps_per_rev, nh=6):
-    fm, fc, fs = hub_load_series(nh)
+    loads = hub_load_series(nh)
     per = PeriodicSolver(model, OMEGA, nh)
-    mean, cos, sin = per.solve(fm, fc, fs)
-    ac, as_ = per.derivative(cos, sin, 2)
+    disp = per.solve(loads)
+    acc = fourier.derivative(disp, OMEGA, 2)
+    mean = disp[:, 0]
     integ = NewmarkIntegrator(model)
     period = 2 * np.pi / OMEGA
     h = period / steps_per_rev
-    integ.start(model.B @ evaluate(fm, fc, fs, 0.0))
+    integ.start(model.B @ fourier.evaluate(loads, 0.0))
     err_u, err_a, amp_u, amp_a = 0.0, 0.0, 0.0, 0.0
     nsteps = revs * steps_per_rev
     for i in range(1, nsteps + 1):
         t = i * h
-        integ.step(model.B @ evaluate(fm, fc, fs, OMEGA * t), h)   # load at the step end
+        integ.step(model.B @ fourier.evaluate(loads, OMEGA * t), h)   # load at the step end
         if i > nsteps - steps_per_rev:                             # last revolution
             psi = OMEGA * t
-            u_p = evaluate(mean, cos, sin, psi)
-            a_p = evaluate(0 * mean, ac, as_, psi)
+            u_p = fourier.evaluate(disp, psi)
+            a_p = fourier.evaluate(acc, psi)
             u_t = model.out_rows @ integ.u
             a_t = model.out_rows @ integ.a
             err_u = max(err_u, np.abs(u_t - u_p).max())

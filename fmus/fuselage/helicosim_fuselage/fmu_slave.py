@@ -7,13 +7,14 @@ The airframe comes from `Path(self.resources) / "airframe.toml"`. Two modes:
 - transient: doStep advances the Newmark integration (transient.py) by h with the hub
   loads held (zero-order hold); periodic outputs are 0.
 
-State save/restore deep-copies all hidden state (inputs, outputs, integrator vectors,
-time); factorization caches are pure functions of the parameters and are kept.
+Variable names, parameter types and descriptions come from the shared contract
+(helicosim_fmi.contract), the Fourier slots from helicosim_fmi.fourier. State
+save/restore (slave_state.SnapshotState) deep-copies all hidden state (inputs, outputs,
+integrator vectors, time, parameters); factorization caches are pure functions of the
+parameters and are kept.
 """
 from __future__ import annotations
 
-import copy
-import pickle
 from pathlib import Path
 
 import numpy as np
@@ -21,29 +22,21 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .airframe import load_airframe
-from .errors import AirframeError
+from .fmi import InputError, contract, fourier, slave_state
 from .model import FuselageModel
-from .periodic import PeriodicSolver, evaluate
+from .periodic import PeriodicSolver
 from .transient import NewmarkIntegrator
 
-H_MAX = 16
-LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
-ACCEL = ("ax", "ay", "az")
-MODES = ("periodic", "transient")
+H_MAX = contract.H_MAX
+NC = 1 + 2 * H_MAX          # FMI slots of one periodic quantity
+_FMI_TYPES = {"String": String, "Real": Real, "Integer": Integer}
 
 # pythonfmu 0.7's loader releases a reference to the slave script's namespace at every
 # instantiation that it never took; the generated slave script (helicosim.build)
 # compensates for it.
 
 
-def coefficient_names(base: str) -> list[str]:
-    """[base.mean, base.cos_1..H_MAX, base.sin_1..H_MAX] (slot order of the arrays)."""
-    return ([f"{base}.mean"] + [f"{base}.cos_{n}" for n in range(1, H_MAX + 1)]
-            + [f"{base}.sin_{n}" for n in range(1, H_MAX + 1)])
-
-
-class FuselageSlave(Fmi2Slave):
+class FuselageSlave(slave_state.SnapshotState, Fmi2Slave):
     author = "helicosim"
     description = "helicosim airframe (paper eq. 32): hub loads in, junction motion out"
 
@@ -55,7 +48,7 @@ class FuselageSlave(Fmi2Slave):
         try:
             self.airframe = load_airframe(Path(self.resources) / "airframe.toml")
             self.model = FuselageModel(self.airframe)
-        except AirframeError as exc:
+        except InputError as exc:
             self.log(f"fuselage FMU: bad airframe: {exc}", status=Fmi2Status.error)
             raise
         except Exception as exc:
@@ -64,13 +57,12 @@ class FuselageSlave(Fmi2Slave):
             raise
         self.stations = list(self.airframe.stations)
         ns = len(self.stations)
-        nc = 1 + 2 * H_MAX
         self._s = {
-            "in_p": np.zeros((6, nc)),       # hub.periodic.<L>.*
+            "in_p": np.zeros((6, NC)),       # hub.periodic.<L>.*
             "in_t": np.zeros(6),             # hub.<L>
-            "out_jp": np.zeros((6, nc)),     # junction.periodic.<c>.*
+            "out_jp": np.zeros((6, NC)),     # junction.periodic.<c>.*
             "out_jt": np.zeros((3, 6)),      # junction.disp|vel|acc.<c>
-            "out_sp": np.zeros((ns, 3, nc)), # station.<s>.periodic.ax|ay|az.*
+            "out_sp": np.zeros((ns, 3, NC)), # station.<s>.periodic.ax|ay|az.*
             "out_st": np.zeros((ns, 3)),     # station.<s>.acc.x|y|z
             "integrator": None,              # Newmark state (transient)
             "time": None,
@@ -78,39 +70,33 @@ class FuselageSlave(Fmi2Slave):
         self._periodic = None
         self._integrator = None
 
-        self.register_variable(String("mode", causality=Fmi2Causality.parameter,
-                                      variability=Fmi2Variability.fixed,
-                                      description="periodic | transient",
-                                      getter=lambda: self.mode, setter=self._set_mode))
-        self.register_variable(Real("omega", causality=Fmi2Causality.parameter,
-                                    variability=Fmi2Variability.fixed,
-                                    description="fundamental frequency of the periodic exchange [rad/s]",
-                                    getter=lambda: self.omega, setter=self._set_omega))
-        self.register_variable(Integer("harmonics", causality=Fmi2Causality.parameter,
-                                       variability=Fmi2Variability.fixed,
-                                       description=f"harmonics used (<= {H_MAX})",
-                                       getter=lambda: self.harmonics, setter=self._set_harmonics))
-        for i, load in enumerate(LOADS):
-            for j, name in enumerate(coefficient_names(f"hub.periodic.{load}")):
+        setters = {"mode": self._set_mode, "omega": self._set_omega, "harmonics": self._set_harmonics}
+        for name, (typ, description) in contract.FUSELAGE_PARAMETERS.items():
+            self.register_variable(_FMI_TYPES[typ](
+                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                description=description, getter=lambda name=name: getattr(self, name),
+                setter=setters[name]))
+        for i, load in enumerate(contract.HUB_LOADS):
+            for j, name in enumerate(contract.slot_names(contract.hub_periodic(load))):
                 self._register_array(name, "in_p", (i, j), Fmi2Causality.input,
                                      "hub load on the fuselage, R0 [N, N m]")
-        for i, load in enumerate(LOADS):
+        for i, load in enumerate(contract.HUB_LOADS):
             self._register_array(f"hub.{load}", "in_t", (i,), Fmi2Causality.input,
                                  "hub load on the fuselage, R0 [N, N m]")
-        for i, c in enumerate(COMPONENTS):
-            for j, name in enumerate(coefficient_names(f"junction.periodic.{c}")):
+        for i, c in enumerate(contract.JUNCTION):
+            for j, name in enumerate(contract.slot_names(contract.junction_periodic(c))):
                 self._register_array(name, "out_jp", (i, j), Fmi2Causality.output,
                                      "junction displacement [m, rad]")
-        for k, kind in enumerate(("disp", "vel", "acc")):
-            for i, c in enumerate(COMPONENTS):
+        for k, kind in enumerate(contract.JUNCTION_KINDS):
+            for i, c in enumerate(contract.JUNCTION):
                 self._register_array(f"junction.{kind}.{c}", "out_jt", (k, i), Fmi2Causality.output,
                                      f"junction {kind} [SI]")
         for si, s in enumerate(self.stations):
-            for a, ax in enumerate(ACCEL):
-                for j, name in enumerate(coefficient_names(f"station.{s}.periodic.{ax}")):
+            for a, ax in enumerate(contract.STATION_PERIODIC):
+                for j, name in enumerate(contract.slot_names(contract.station_periodic(s, ax))):
                     self._register_array(name, "out_sp", (si, a, j), Fmi2Causality.output,
                                          "station acceleration [m/s^2]")
-            for a, c in enumerate(("x", "y", "z")):
+            for a, c in enumerate(contract.STATION_AXES):
                 self._register_array(f"station.{s}.acc.{c}", "out_st", (si, a), Fmi2Causality.output,
                                      "station acceleration [m/s^2]")
 
@@ -146,7 +132,7 @@ class FuselageSlave(Fmi2Slave):
         raise FuselageSlave._Failure(msg)
 
     def _check_parameters(self):
-        if self.mode not in MODES:
+        if self.mode not in contract.MODES:
             self._fail(f"parameter mode must be 'periodic' or 'transient', got {self.mode!r}")
         if not 0 <= self.harmonics <= H_MAX:
             self._fail(f"parameter harmonics must be in 0..{H_MAX}, got {self.harmonics}")
@@ -178,33 +164,17 @@ class FuselageSlave(Fmi2Slave):
         p = self._periodic
         if p is None or p.omega != self.omega or p.harmonics != self.harmonics:
             self._periodic = p = PeriodicSolver(self.model, self.omega, self.harmonics)
-        nh = self.harmonics
-        f = self._s["in_p"]
-        if not np.all(np.isfinite(f)):
+        if not np.all(np.isfinite(self._s["in_p"])):
             self._fail("non-finite periodic hub-load input")
-        mean, cos, sin = p.solve(f[:, 0], f[:, 1:1 + nh].T, f[:, 1 + H_MAX:1 + H_MAX + nh].T)
-        ns = len(self.stations)
-        jp = np.zeros((6, 1 + 2 * H_MAX))
-        jp[:, 0] = mean[:6]
-        jp[:, 1:1 + nh] = cos[:, :6].T
-        jp[:, 1 + H_MAX:1 + H_MAX + nh] = sin[:, :6].T
-        self._s["out_jp"] = jp
+        disp = p.solve(fourier.unpack(self._s["in_p"], self.harmonics))   # (n_out, 2N+1)
+        vel = fourier.derivative(disp, self.omega, 1)
+        acc = fourier.derivative(disp, self.omega, 2)
         psi = self.omega * t_end
-        vc, vs = p.derivative(cos, sin, 1)
-        ac, as_ = p.derivative(cos, sin, 2)
-        jt = np.zeros((3, 6))
-        jt[0] = evaluate(mean, cos, sin, psi)[:6]
-        jt[1] = evaluate(0 * mean, vc, vs, psi)[:6]
-        jt[2] = evaluate(0 * mean, ac, as_, psi)[:6]
-        self._s["out_jt"] = jt
-        sp_ = np.zeros((ns, 3, 1 + 2 * H_MAX))
-        st = np.zeros((ns, 3))
-        if ns:
-            sp_[:, :, 1:1 + nh] = ac[:, 6:].T.reshape(ns, 3, nh)
-            sp_[:, :, 1 + H_MAX:1 + H_MAX + nh] = as_[:, 6:].T.reshape(ns, 3, nh)
-            st[:] = evaluate(0 * mean, ac, as_, psi)[6:].reshape(ns, 3)
-        self._s["out_sp"] = sp_
-        self._s["out_st"] = st
+        ns = len(self.stations)
+        self._s["out_jp"] = fourier.pack(disp[:6])
+        self._s["out_jt"] = np.stack([fourier.evaluate(c, psi)[:6] for c in (disp, vel, acc)])
+        self._s["out_sp"] = fourier.pack(acc[6:]).reshape(ns, 3, NC)
+        self._s["out_st"] = fourier.evaluate(acc, psi)[6:].reshape(ns, 3)
 
     def _step_transient(self, h):
         if not h > 0:
@@ -227,23 +197,16 @@ class FuselageSlave(Fmi2Slave):
         self._s["integrator"] = it.get_state()
 
     # ------------------------------------------------------------------ FMU state
-    def _get_fmu_state(self):
-        return {"s": copy.deepcopy(self._s), "mode": self.mode, "omega": self.omega,
-                "harmonics": self.harmonics}
+    # slave_state.SnapshotState saves `_s` (inputs, outputs, Newmark state, time) and the
+    # parameters below; the solvers' factorizations are pure functions of the parameters
+    # and are kept.
+    def _extra_state(self):
+        return {"mode": self.mode, "omega": self.omega, "harmonics": self.harmonics}
 
-    def _set_fmu_state(self, state):
-        self._s = copy.deepcopy(state["s"])
-        self.mode, self.omega, self.harmonics = state["mode"], state["omega"], state["harmonics"]
-        if self._integrator is not None:
+    def _restore_extra(self, extra) -> None:
+        self.mode, self.omega, self.harmonics = extra["mode"], extra["omega"], extra["harmonics"]
+        if self._integrator is not None:      # re-sync the Newmark integrator with `_s`
             if self._s["integrator"] is None:
                 self._integrator = None
             else:
                 self._integrator.set_state(self._s["integrator"])
-
-    @staticmethod
-    def _fmu_state_to_bytes(state) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes):
-        return pickle.loads(state)

@@ -33,7 +33,7 @@ import scipy.sparse.linalg as spla
 
 from . import elements
 from .airframe import Airframe, DOF_NAMES
-from .errors import AirframeError
+from .fmi import InputError
 
 PIVOT_TOLERANCE = 1e-12   # |U_ii| / max |U_ii| below this: singular structure
 
@@ -82,7 +82,9 @@ class LowRankSolver:
 
 
 class SingularError(Exception):
-    pass
+    """A (numerically) singular matrix. Internal: the model turns a singular structure
+    into an InputError naming the airframe (`_check_singular`); at run time it reports
+    a harmonic at an undamped natural frequency (`dynamic_solver`)."""
 
 
 def factorize(a: sp.spmatrix, check: bool = True):
@@ -124,7 +126,7 @@ class FuselageModel:
         mt = tr.T @ (m_f @ tr)
         self.total_mass = float(np.trace(mt) / 3.0)
         if not self.total_mass > 0:
-            raise AirframeError(af.file, "masses", "the airframe has no mass (add [[masses]] or densities)")
+            raise InputError(af.file, "masses", "the airframe has no mass (add [[masses]] or densities)")
         # first moments: sum m_i x_i from the rigid-body rotation vectors
         rot = self._rigid_vectors(np.zeros(3))[:, 3:]
         first = tr.T @ (m_f @ rot)          # first[j, k] = e_j . M (e_k x x)
@@ -150,7 +152,7 @@ class FuselageModel:
         jrows = tcsr[6 * j:6 * j + 6, :]
         for i in range(6):
             if jrows[i].nnz == 0 and not self._supported(6 * j + i):
-                raise AirframeError(af.file, "airframe.junction",
+                raise InputError(af.file, "airframe.junction",
                                     f"junction DOF {DOF_NAMES[i]} has neither stiffness nor mass, "
                                     "so hub loads on it cannot be carried")
         self.B = np.asarray(jrows.T.todense())
@@ -169,7 +171,7 @@ class FuselageModel:
             g = 0.5 * (g + g.T)
             w = np.linalg.eigvalsh(g)
             if w.min() <= 1e-12 * w.max():
-                raise AirframeError(af.file, "masses", "free-free airframe whose mass distribution "
+                raise InputError(af.file, "masses", "free-free airframe whose mass distribution "
                                     "does not resist every rigid-body motion (add rotary inertia)")
             # M-orthonormal by Cholesky (g = L L^T, R = r L^-T): the translations stay pure
             # x, y, z motions, the rotations (about the CG) are orthogonalized in order
@@ -329,7 +331,7 @@ class FuselageModel:
                 key = "supports"
                 msg = ("structure is singular after supports: a mechanism or a rigid-body motion "
                        "that neither supports nor springs to ground restrain")
-            raise AirframeError(af.file, key, msg) from None
+            raise InputError(af.file, key, msg) from None
 
     # ------------------------------------------------------------------ solvers
     def static_solver(self):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .fmi import fourier
 from .model import FuselageModel
 
 
@@ -29,29 +30,18 @@ class PeriodicSolver:
         for n in range(1, self.harmonics + 1):
             self.H.append(model.receptance(n * self.omega))
 
-    def solve(self, f_mean: np.ndarray, f_cos: np.ndarray, f_sin: np.ndarray):
-        """f_mean (6,), f_cos/f_sin (N, 6) hub-load coefficients -> displacement
-        coefficients of the outputs: mean (n_out,), cos (N, n_out), sin (N, n_out)."""
-        mean = np.real(self.H[0] @ f_mean)
+    def solve(self, loads: np.ndarray) -> np.ndarray:
+        """Hub-load coefficients (6, 2N+1) (Fx..Mz, the shared layout of fourier.py) ->
+        displacement coefficients (n_out, 2N+1) of the outputs (junction x..rz, then the
+        station translations, model.out_rows)."""
         nh = self.harmonics
-        cos = np.zeros((nh, self.H[0].shape[0]))
-        sin = np.zeros_like(cos)
+        if np.shape(loads) != (6, 2 * nh + 1):
+            raise ValueError(f"hub loads must be (6, {2 * nh + 1}) coefficients, got {np.shape(loads)}")
+        f_mean, f_cos, f_sin = fourier.split(loads)
+        out = fourier.zeros(self.H[0].shape[0], nh)
+        out[:, 0] = np.real(self.H[0] @ f_mean)
         for n in range(1, nh + 1):
-            u = self.H[n] @ (f_cos[n - 1] - 1j * f_sin[n - 1])
-            cos[n - 1] = u.real
-            sin[n - 1] = -u.imag
-        return mean, cos, sin
-
-    def derivative(self, cos: np.ndarray, sin: np.ndarray, order: int):
-        """Coefficients of the order-th time derivative of a series (d/dt = Omega d/dpsi)."""
-        c, s = cos.copy(), sin.copy()
-        nw = self.omega * np.arange(1, len(c) + 1)[:, None]
-        for _ in range(order):
-            c, s = nw * s, -nw * c
-        return c, s
-
-
-def evaluate(mean, cos, sin, psi):
-    """Value of a Fourier series at azimuth psi (arrays broadcast over the last axis)."""
-    n = np.arange(1, len(cos) + 1)
-    return mean + np.cos(n * psi) @ cos + np.sin(n * psi) @ sin
+            u = self.H[n] @ (f_cos[:, n - 1] - 1j * f_sin[:, n - 1])
+            out[:, n] = u.real               # cos_n
+            out[:, nh + n] = -u.imag         # sin_n
+        return out
