@@ -1,9 +1,10 @@
-"""`cosim modes` entry point: table, summary JSON, Campbell PNG, bad input."""
+"""`cosim modes` entry point for blades (helicosim.modes_blade): table, summary JSON,
+Campbell PNG, bad input."""
 import json
 
 import numpy as np
 
-from helicosim_rotor.cli_modes import main
+from helicosim.modes_blade import main
 from blade_reference import flap_frequencies
 
 TABLE1 = {"rotor.radius": 0.508, "rotor.omega": 0.0, "rotor.blades": 1, "rotor.root.hinge_offset": 0.0,
@@ -68,7 +69,7 @@ def test_campbell_lines_follow_mode_shapes_through_a_crossing():
     # shapes do not; each Campbell line must stay with its shape (MAC tracking), and a third,
     # well-separated mode keeps its own line.
     from types import SimpleNamespace
-    from helicosim_rotor.cli_modes import track_modes
+    from helicosim.modes_blade import track_modes
     e = np.eye(3)
     r0 = SimpleNamespace(frequencies=np.array([10.0, 12.0, 30.0]), types=["flap", "lag", "flap"],
                          shapes=np.stack([e[0], e[1] + 0.1 * e[2], e[2]], 1).astype(complex))

@@ -10,7 +10,7 @@ import pytest
 
 from fuselage_paths import AIRFRAMES
 from helicosim_fuselage import FuselageModel, load_airframe
-from helicosim_fuselage import cli_modes
+from helicosim import modes_airframe
 from helicosim_fuselage.modal import modal_analysis
 
 OMEGA = 40.42
@@ -111,9 +111,9 @@ def test_stiff_variant_and_shaft_only_clear_of_nb_per_rev():
     assert stiff.hz[~stiff.rigid][0] > 1.3 * base.hz[~base.rigid][0]
 
 
-def test_cli_modes_summary_and_png(tmp_path, capsys):
+def test_modes_airframe_summary_and_png(tmp_path, capsys):
     summ, png = tmp_path / "m.json", tmp_path / "m.png"
-    assert cli_modes.main(str(AIRFRAMES / "as350-class.toml"), str(summ), str(png)) == 0
+    assert modes_airframe.main(str(AIRFRAMES / "as350-class.toml"), str(summ), str(png)) == 0
     out = capsys.readouterr().out
     assert "rigid" in out and "elastic" in out and "total mass" in out
     data = json.loads(summ.read_text())
@@ -125,10 +125,10 @@ def test_cli_modes_summary_and_png(tmp_path, capsys):
     assert png.stat().st_size > 10_000
 
 
-def test_cli_modes_bad_airframe_raises(tmp_path):
-    from helicosim_fuselage import AirframeError
+def test_modes_airframe_bad_airframe_raises(tmp_path):
+    from helicosim_fuselage import InputError
     bad = tmp_path / "bad.toml"
     bad.write_text('[airframe]\njunction = "x"\n[nodes]\na = [0, 0, 0]\n')
-    with pytest.raises(AirframeError) as exc:
-        cli_modes.main(str(bad), None, None)
+    with pytest.raises(InputError) as exc:
+        modes_airframe.main(str(bad), None, None)
     assert exc.value.key == "airframe.junction"

@@ -7,7 +7,8 @@ Coriolis matrix is included). Modes are labelled flap / lag / torsion / axial by
 their dominant kinetic energy. The pitch bearing sits at the collective pitch
 (flight.theta0 at flight.theta0_station).
 
-matplotlib is imported only when a Campbell diagram is requested.
+matplotlib is imported only when a Campbell diagram is requested. This module belongs to the
+master (it imports the rotor package; the rotor FMU never imports matplotlib).
 """
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ import sys
 
 import numpy as np
 
-from .blade.config import collective_pitch, structure_from_params
-from .blade.section import BladeInputError
+from helicosim_rotor.blade.config import collective_pitch, structure_from_params
+from helicosim_rotor.blade.section import BladeInputError
 
 N_MODES = 10
 COLORS = {"flap": "tab:blue", "lag": "tab:red", "torsion": "tab:green", "axial": "tab:purple"}

@@ -4,7 +4,9 @@ airframe (undamped modes of eq. (32), see modal.py).
 `main(airframe_path, summary, png) -> int` prints the table, writes
 {"modes": [{"frequency": rad/s, "rigid": bool, "effective_mass": {...}, ...}, ...]}
 when `summary` is given and draws the lowest elastic mode shapes on a 3D stick view
-when `png` is given. AirframeError propagates (the CLI turns it into exit status 2).
+when `png` is given. InputError propagates (the CLI turns it into exit status 2).
+This module belongs to the master (it imports the fuselage package and, for the plot,
+matplotlib; the fuselage FMU never imports matplotlib).
 """
 from __future__ import annotations
 
@@ -14,9 +16,9 @@ import sys
 
 import numpy as np
 
-from .airframe import DOF_NAMES, load_airframe
-from .modal import modal_analysis
-from .model import FuselageModel
+from helicosim_fuselage.airframe import DOF_NAMES, load_airframe
+from helicosim_fuselage.modal import modal_analysis
+from helicosim_fuselage.model import FuselageModel
 
 N_ELASTIC = 20       # elastic modes listed
 N_PLOTTED = 6        # elastic mode shapes drawn
@@ -96,6 +98,6 @@ def main(airframe_path: str, summary: str | None = None, png: str | None = None)
     return 0
 
 
-if __name__ == "__main__":   # python -m helicosim_fuselage.cli_modes AIRFRAME [SUMMARY] [PNG]
+if __name__ == "__main__":   # python -m helicosim.modes_airframe AIRFRAME [SUMMARY] [PNG]
     args = sys.argv[1:] + [None, None]
     sys.exit(main(args[0], args[1], args[2]))
