@@ -2,14 +2,11 @@
 from __future__ import annotations
 
 import shutil
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from fmu_util import Instance  # noqa: E402
-
+from fmu_util import open_fmu, set_reals
 from helicosim.build import build_fuselage, build_rotor, model_identifier
 
 REPO = Path(__file__).resolve().parents[1]
@@ -42,11 +39,11 @@ def test_changed_airframe_rebuilds_and_stale_code_never_runs(tmp_path):
     responses = []
     for path in (build_fuselage(SHAFT_ONLY, tmp_path / "orig"), second):
         ids.add(model_identifier(path))
-        inst = Instance(path, f"f{len(ids)}", {"mode": "periodic", "omega": 40.42, "harmonics": 7})
+        inst = open_fmu(path, {"mode": "periodic", "omega": 40.42, "harmonics": 7}, "fuselage", f"f{len(ids)}")
         try:
-            inst.set({"hub.periodic.Fx.cos_3": 1000.0})
-            inst.fmu.doStep(0.0, 2 * np.pi / 40.42)
-            responses.append(inst.get1("junction.periodic.x.cos_3"))
+            set_reals(inst, {"hub.periodic.Fx.cos_3": 1000.0})
+            inst.do_step(0.0, 2 * np.pi / 40.42)
+            responses.append(inst.get("junction.periodic.x.cos_3"))
         finally:
             inst.close()
     assert len(ids) == 2

@@ -2,7 +2,6 @@
 on a converged mesh). Each tolerance: the discretization error of the stated mesh
 (consistent-mass FE frequencies converge as h^2 for rods/torsion and h^4 for bending
 from above); 0.1 % is the issue's bound and holds with a margin at these meshes."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
 import numpy as np
 import pytest
 

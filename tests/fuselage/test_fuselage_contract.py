@@ -1,7 +1,6 @@
 """`helicosim.contract.check_fuselage_fmu`: the junction contract of README.md ("FMU variables").
 A complying FMU gives no problems; a doctored copy with a renamed, a removed and a
 mis-declared variable gives exactly those three."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
 import re
 import zipfile
 

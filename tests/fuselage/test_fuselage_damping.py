@@ -1,7 +1,6 @@
 """Damping models: modal damping gives every (retained) elastic mode exactly the ratio
 zeta, checked against modal superposition; Rayleigh damping against the closed-form
 receptance of one DOF."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
 import numpy as np
 import pytest
 

@@ -6,7 +6,6 @@ frequencies and one static load case must agree.
 Both codes use the same element theories (Euler-Bernoulli / Timoshenko 12-DOF beams,
 axial truss) and the same lumped masses, so they agree to solver round-off; the test
 asserts 1e-6 (relative), well inside the issue's 0.1 %."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
 import numpy as np
 import pytest
 

@@ -1,12 +1,9 @@
 """Rotor FMU behaviour through FMI (fmpy): modes, rollback, validation, errors."""
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from fmu_util import Instance, coefficient_names  # noqa: E402
+from fmu_util import get_reals, open_fmu, set_reals
+from helicosim_fmi.contract import slot_names as coefficient_names
 
 HOVER_FIXED = {"flight.theta0": 0.15, "flight.theta1c": 0.01, "flight.theta1s": -0.02,
                "flight.theta0_station": 0.75, "flight.inflow.model": "fixed", "flight.inflow.ratio": 0.05}
@@ -16,12 +13,12 @@ OMEGA = 40.42
 
 
 def periodic_flap(rotor_fmu, params):
-    inst = Instance(rotor_fmu, "periodic", {"mode": "periodic", **params})
+    inst = open_fmu(rotor_fmu, {"mode": "periodic", **params}, "rotor", "periodic")
     try:
-        inst.fmu.doStep(0.0, 2 * np.pi / OMEGA)
-        c = np.array(inst.get(coefficient_names("blade1.periodic.flap")))
-        hub = np.array(inst.get(coefficient_names("hub.periodic.Fz")))
-        return c, hub, inst.get1("rotor.thrust")
+        inst.do_step(0.0, 2 * np.pi / OMEGA)
+        c = np.array(get_reals(inst, coefficient_names("blade1.periodic.flap")))
+        hub = np.array(get_reals(inst, coefficient_names("hub.periodic.Fz")))
+        return c, hub, inst.get("rotor.thrust")
     finally:
         inst.close()
 
@@ -32,15 +29,15 @@ def series(c, psi, N=16):
 
 
 def run_transient(rotor_fmu, params, steps, revs, name="transient"):
-    inst = Instance(rotor_fmu, name, {"mode": "transient", "solver.steps_per_rev": steps, **params})
+    inst = open_fmu(rotor_fmu, {"mode": "transient", "solver.steps_per_rev": steps, **params}, "rotor", name)
     h = 2 * np.pi / (OMEGA * steps)
     t, flap, fz = 0.0, [], []
     try:
         for _ in range(steps * revs):
-            inst.fmu.doStep(t, h)
+            inst.do_step(t, h)
             t += h
-            flap.append(inst.get1("blade1.flap"))
-            fz.append(inst.get1("hub.Fz"))
+            flap.append(inst.get("blade1.flap"))
+            fz.append(inst.get("hub.Fz"))
     finally:
         inst.close()
     psi = OMEGA * h * np.arange(1, steps * revs + 1)
@@ -75,61 +72,61 @@ def test_transient_with_momentum_inflow_reaches_periodic_thrust(rotor_fmu):
 
 
 def test_rollback_is_bitwise_identical(rotor_fmu):
-    inst = Instance(rotor_fmu, "rollback", {"mode": "transient", **FORWARD})
+    inst = open_fmu(rotor_fmu, {"mode": "transient", **FORWARD}, "rotor", "rollback")
     h = 2 * np.pi / (OMEGA * 64)
     try:
         for k in range(10):
-            inst.fmu.doStep(k * h, h)
-        state = inst.fmu.getFMUstate()
-        blob = inst.fmu.serializeFMUstate(state)
+            inst.do_step(k * h, h)
+        state = inst.slave.getFMUstate()
+        blob = inst.slave.serializeFMUstate(state)
         names = ["hub.Fx", "hub.Fy", "hub.Fz", "hub.Mx", "blade1.flap", "blade2.flap", "rotor.thrust"]
 
         def run():
             out = []
             for k in range(10, 30):
-                inst.set({"junction.acc.z": 0.1 * np.sin(k)})
-                inst.fmu.doStep(k * h, h)
-                out.append(inst.get(names))
+                set_reals(inst, {"junction.acc.z": 0.1 * np.sin(k)})
+                inst.do_step(k * h, h)
+                out.append(get_reals(inst, names))
             return np.array(out)
 
         first = run()
-        inst.fmu.setFMUstate(state)
+        inst.slave.setFMUstate(state)
         second = run()
-        inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(blob))
+        inst.slave.setFMUstate(inst.slave.deSerializeFMUstate(blob))
         third = run()
         assert np.array_equal(first, second) and np.array_equal(first, third)
-        inst.fmu.freeFMUstate(state)
+        inst.slave.freeFMUstate(state)
     finally:
         inst.close()
 
 
 def test_periodic_rollback_is_bitwise_identical(rotor_fmu):
-    inst = Instance(rotor_fmu, "rollback-periodic", {"mode": "periodic", **FORWARD})
+    inst = open_fmu(rotor_fmu, {"mode": "periodic", **FORWARD}, "rotor", "rollback-periodic")
     T = 2 * np.pi / OMEGA
     names = coefficient_names("hub.periodic.Mx")
     try:
-        inst.fmu.doStep(0.0, T)
-        state = inst.fmu.getFMUstate()
-        inst.set({"junction.periodic.z.cos_3": 1e-4})
-        inst.fmu.doStep(T, T)
-        first = inst.get(names)
-        inst.fmu.setFMUstate(state)
-        inst.set({"junction.periodic.z.cos_3": 1e-4})
-        inst.fmu.doStep(T, T)
-        assert inst.get(names) == first
+        inst.do_step(0.0, T)
+        state = inst.slave.getFMUstate()
+        set_reals(inst, {"junction.periodic.z.cos_3": 1e-4})
+        inst.do_step(T, T)
+        first = get_reals(inst, names)
+        inst.slave.setFMUstate(state)
+        set_reals(inst, {"junction.periodic.z.cos_3": 1e-4})
+        inst.do_step(T, T)
+        assert get_reals(inst, names) == first
     finally:
         inst.close()
 
 
 def test_two_rotor_instances_in_one_process(rotor_fmu):
     # Two instances with different parameters keep separate state.
-    a = Instance(rotor_fmu, "a", {"mode": "periodic", **FORWARD})
-    b = Instance(rotor_fmu, "b", {"mode": "periodic", **HOVER_FIXED})
+    a = open_fmu(rotor_fmu, {"mode": "periodic", **FORWARD}, "rotor", "a")
+    b = open_fmu(rotor_fmu, {"mode": "periodic", **HOVER_FIXED}, "rotor", "b")
     try:
         T = 2 * np.pi / OMEGA
-        a.fmu.doStep(0, T)
-        b.fmu.doStep(0, T)
-        ta, tb = a.get1("rotor.thrust"), b.get1("rotor.thrust")
+        a.do_step(0, T)
+        b.do_step(0, T)
+        ta, tb = a.get("rotor.thrust"), b.get("rotor.thrust")
     finally:
         a.close()
         b.close()
@@ -138,17 +135,17 @@ def test_two_rotor_instances_in_one_process(rotor_fmu):
     assert ta == ta_alone and tb == tb_alone and ta != tb
 
 
-def test_bad_parameter_is_logged_with_its_name(rotor_fmu, capfd):
-    # fmpy only sees a status code; the FMU's own message must be in its log (which fmpy's
-    # default logger prints). The slave never raises through pythonfmu (that corrupts the
-    # host's heap); the failure surfaces at the first doStep.
-    inst = Instance(rotor_fmu, "bad", {"rotor.radius": -1.0})
+def test_bad_parameter_is_logged_with_its_name(rotor_fmu):
+    # fmpy only sees a status code; the FMU's own message must be in its log (which
+    # helicosim.fmu.Fmu records in Fmu.log). The slave never raises through pythonfmu (that
+    # corrupts the host's heap); the failure surfaces at the first doStep.
+    inst = open_fmu(rotor_fmu, {"rotor.radius": -1.0}, "rotor", "bad")
     try:
         with pytest.raises(Exception):
-            inst.fmu.doStep(0.0, 0.1)
+            inst.do_step(0.0, 0.1)
     finally:
-        inst.fmu.freeInstance()
-    out = capfd.readouterr().out
+        inst.close()
+    out = "\n".join(inst.log)
     assert "rotor.radius: must be > 0" in out, out
 
 
