@@ -8,7 +8,6 @@ shown), 2 bad input (one line "FILE: KEY: problem", no traceback), 3 not converg
 from __future__ import annotations
 
 import argparse
-import importlib
 import signal
 import os
 import sys
@@ -23,20 +22,6 @@ from .errors import FmuError, InputError
 EXIT_OK, EXIT_FAILURE, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 DEFAULT_FMU_DIR = Path("build") / "fmus"   # as helicosim.run's
-
-
-class MissingModule(Exception):
-    """An optional helicosim module (the model CLIs of `cosim modes`) is not installed."""
-
-
-def _import_optional(name: str, purpose: str):
-    try:
-        return importlib.import_module(name)
-    except ModuleNotFoundError as exc:
-        if exc.name and (name == exc.name or name.startswith(exc.name + ".")):
-            raise MissingModule(f"{purpose} needs the module {name}, which is not available "
-                                f"({exc})") from None
-        raise
 
 
 def _repo_root() -> Path:
@@ -196,8 +181,8 @@ def cmd_modes(args) -> int:
         if args.omega or args.omega_range or args.campbell or args.set:
             raise InputError(path, None, "is an airframe file: --omega, --omega-range, --campbell "
                              "and --set apply to scenarios only")
-        mod = _import_optional("helicosim_fuselage.cli_modes", "cosim modes AIRFRAME.toml")
-        return _exit_of(mod.main(path, args.summary, args.png))
+        from . import modes_airframe
+        return _exit_of(modes_airframe.main(path, args.summary, args.png))
     if args.png:
         raise InputError(path, None, "is a scenario file: --png applies to airframe files "
                          "(use --campbell)")
@@ -207,8 +192,8 @@ def cmd_modes(args) -> int:
         raise InputError(path, "rotor.blade.model",
                          'cosim modes computes finite-element blade modes: set rotor.blade.model = '
                          '"elastic" with EI_flap, EI_lag, GJ and EA (or --set rotor.blade.model=elastic ...)')
-    mod = _import_optional("helicosim_rotor.cli_modes", "cosim modes SCENARIO.toml")
-    return _exit_of(mod.main(rotor_parameters(scenario), omegas, args.summary, args.campbell))
+    from . import modes_blade
+    return _exit_of(modes_blade.main(rotor_parameters(scenario), omegas, args.summary, args.campbell))
 
 
 # --------------------------------------------------------------------------- check
@@ -289,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         display.error(str(exc))
         return EXIT_INPUT
-    except (MissingModule, FmuError) as exc:
+    except FmuError as exc:
         display.error(str(exc))
         return EXIT_FAILURE
     except KeyboardInterrupt:

@@ -1,11 +1,12 @@
-"""`helicosim.contract.check_fuselage_fmu`: the junction contract of README.md ("FMU variables").
+"""`helicosim.contract.check_fuselage_fmu`: the junction contract of docs/fmi-interface.md.
 A complying FMU gives no problems; a doctored copy with a renamed, a removed and a
 mis-declared variable gives exactly those three."""
-import fuselage_paths  # noqa: F401  (source tree on sys.path)
 import re
 import zipfile
 
-from helicosim.contract import check_fuselage_fmu, expected_variables
+from helicosim_fmi.contract import fuselage_required as expected_variables
+
+from helicosim.contract import check_fuselage_fmu
 
 
 def doctor(src, dst, edits):

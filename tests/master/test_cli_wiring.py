@@ -95,10 +95,10 @@ def test_build_prints_the_paths(tmp_path, monkeypatch, capsys):
 
 def test_modes_dispatches_scenarios_and_airframes(tmp_path, monkeypatch, capsys):
     got = {}
-    fake_module(monkeypatch, "helicosim_rotor.cli_modes",
+    fake_module(monkeypatch, "helicosim.modes_blade",
                 main=lambda params, omegas, summary, campbell: got.update(
                     rotor=(params, omegas, summary, campbell)))
-    fake_module(monkeypatch, "helicosim_fuselage.cli_modes",
+    fake_module(monkeypatch, "helicosim.modes_airframe",
                 main=lambda path, summary, png: got.update(fuselage=(path, summary, png)) or 0)
     sc = tmp_path / "s.toml"
     sc.write_text('configuration = "rigid-hub"\n[rotor]\nomega = 30.0\n')
@@ -127,14 +127,6 @@ def test_airframe_rule():
     assert not is_airframe_file({})
     assert not is_airframe_file({"rotor": {}, "nodes": []})
     assert not is_airframe_file({"configuration": "coupled"})
-
-
-def test_missing_optional_modules_exit_1_with_a_clear_message(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "helicosim_rotor.cli_modes", None)  # import fails
-    sc = tmp_path / "s.toml"
-    sc.write_text('configuration = "rigid-hub"\n' + ELASTIC)
-    code, _, err = run(["modes", sc], capsys)
-    assert code == 1 and "helicosim_rotor.cli_modes" in err and "Traceback" not in err
 
 
 def test_mock_fuselage_meets_the_real_junction_contract(mocks, capsys):

@@ -7,7 +7,8 @@ Coriolis matrix is included). Modes are labelled flap / lag / torsion / axial by
 their dominant kinetic energy. The pitch bearing sits at the collective pitch
 (flight.theta0 at flight.theta0_station).
 
-matplotlib is imported only when a Campbell diagram is requested.
+matplotlib is imported only when a Campbell diagram is requested. This module belongs to the
+master (it imports the rotor package; the rotor FMU never imports matplotlib).
 """
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ import sys
 
 import numpy as np
 
-from .blade.config import collective_pitch, structure_from_params
-from .fmi import InputError
+from helicosim_fmi.errors import InputError
+from helicosim_rotor.blade.config import collective_pitch, structure_from_params
 
 N_MODES = 10
 COLORS = {"flap": "tab:blue", "lag": "tab:red", "torsion": "tab:green", "axial": "tab:purple"}
@@ -31,7 +32,7 @@ def compute_modes(params: dict, omegas, n_modes: int = N_MODES, coriolis: bool =
     for w in omegas:
         w = float(w)
         if not np.isfinite(w) or w < 0:
-            raise BladeInputError("--omega", f"rotor speed must be finite and >= 0, got {w}")
+            raise InputError("--omega", None, f"rotor speed must be finite and >= 0, got {w}")
         out.append(st.modes(w, pitch_control=pitch, n_modes=n_modes, coriolis=coriolis))
     return out
 
@@ -118,7 +119,7 @@ def main(params: dict, omegas: list[float], summary: str | None, campbell: str |
         op = None if op is None else float(op)
         if not omegas:
             if op is None:
-                raise BladeInputError("rotor.omega", "missing (or give --omega)")
+                raise InputError("--omega", "rotor.omega", "missing (or give --omega)")
             omegas = [op]
         results = compute_modes(params, omegas)
         print_table(results)
