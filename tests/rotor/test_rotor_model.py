@@ -116,9 +116,10 @@ def test_reverse_flow_gives_finite_loads():
     # and of the order of the thrust (no sign blow-up).
     p = params(FORWARD, {"flight.speed": 0.5 * 40.42 * 5.345, "flight.shaft_tilt": 0.0,
                              "flight.theta1s": -0.05, "flight.theta1c": 0.0})
-    sol = RotorModel(p).solve_periodic()
+    model = RotorModel(p)
+    sol = model.solve_periodic()
     assert sol.success
-    assert sol.hub_loads.shape == (6, 2 * p["solver.harmonics"] + 1)
+    assert sol.hub_loads.shape == (6, 2 * model.N + 1)
     assert np.all(np.isfinite(sol.hub_loads))
     assert 0 < sol.thrust < 1e5
     assert np.max(np.abs(sol.hub_samples[:, :3])) < 2 * abs(sol.thrust) + 1e4

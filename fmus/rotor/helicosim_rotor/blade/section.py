@@ -34,6 +34,7 @@ PROPERTY_KEYS = ("mass_per_length", "EI_flap", "EI_lag", "GJ", "EA", "km", "km1"
                  "cg_offset", "cg_offset_normal", "tc_offset", "tc_offset_normal", "chord", "twist")
 POSITIVE = ("mass_per_length", "EI_flap", "EI_lag", "GJ", "EA")
 NONNEGATIVE = ("km", "km1", "km2", "ka", "chord")
+GYRATION = ("km", "km1", "km2", "ka")
 
 
 # bad blade/root input is an InputError naming the rotor parameter (table entry) at fault
@@ -123,6 +124,11 @@ class BladeSections:
                 raise InputError(SOURCE, f"{key}.r", "missing radial station")
             rs.append(_num(f"{key}.r", row["r"]))
             merged = {k: v for k, v in defaults.items() if k in PROPERTY_KEYS and v is not None}
+            if any(k in row for k in GYRATION):
+                # the radii of gyration are one set: a row that gives any of them takes
+                # none from the uniform keys (they would contradict the row's own)
+                for k in GYRATION:
+                    merged.pop(k, None)
             merged.update(row)
             merged.pop("r")
             merged.setdefault("twist", 0.0)
