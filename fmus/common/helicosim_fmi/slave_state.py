@@ -1,4 +1,5 @@
-"""FMU state of helicosim's slaves: snapshot, restore and (de)serialization in one place.
+"""What helicosim's two slaves share: the FMU state (snapshot, restore, (de)serialization),
+the guarded doStep, and the import of the whole package at instantiation.
 
 pythonfmu saves only the registered FMI variables unless a slave overrides its state hooks
 (docs/design.md), and the slaves keep hidden state (inputs, outputs, integrator history,
@@ -13,6 +14,7 @@ import copy
 import importlib
 import pickle
 import pkgutil
+import traceback
 
 import numpy as np
 
@@ -66,3 +68,38 @@ class SnapshotState:
     @staticmethod
     def _fmu_state_from_bytes(data: bytes):
         return pickle.loads(data)
+
+
+class SlaveFailure(Exception):
+    """A problem already logged: the guarded doStep turns it into a failed step."""
+
+
+class GuardedStep:
+    """Mixin for an Fmi2Slave: `do_step` calls `self._step(t, h)` and never raises.
+
+    No exception may leave a slave method: pythonfmu 0.7's exception handler releases the
+    slave class and instance once more than it should, and the host process later crashes
+    in the garbage collector (measured). A failure is logged with its message (the host
+    sees it through its logger; a traceback of an unexpected error follows on the next
+    lines) and doStep returns False (fmi2Discard)."""
+
+    log_prefix = ""     # e.g. "fuselage FMU: ", put before every logged failure
+
+    def _log_error(self, message: str) -> None:
+        from pythonfmu.enums import Fmi2Status
+        self.log(message, status=Fmi2Status.error)
+
+    def _fail(self, message: str):
+        self._log_error(self.log_prefix + message)
+        raise SlaveFailure(message)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        try:
+            self._step(current_time, step_size)
+        except SlaveFailure:
+            return False
+        except Exception as exc:
+            self._log_error(f"{self.log_prefix}doStep at t={current_time:.6g} s failed: "
+                            f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
+            return False
+        return True

@@ -37,8 +37,9 @@ _FMI_TYPES = {"String": String, "Real": Real, "Integer": Integer}
 # compensates for it.
 
 
-class FuselageSlave(slave_state.SnapshotState, Fmi2Slave):
+class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
     author = "helicosim"
+    log_prefix = "fuselage FMU: "
     description = "helicosim airframe (paper eq. 32): hub loads in, junction motion out"
 
     def __init__(self, **kwargs):
@@ -125,13 +126,6 @@ class FuselageSlave(slave_state.SnapshotState, Fmi2Slave):
     def _set_harmonics(self, v):
         self.harmonics = int(v)
 
-    class _Failure(Exception):
-        """A problem already logged; do_step turns it into a failed step."""
-
-    def _fail(self, msg):
-        self.log(f"fuselage FMU: {msg}", status=Fmi2Status.error)
-        raise FuselageSlave._Failure(msg)
-
     def _check_parameters(self):
         if self.mode not in contract.MODES:
             self._fail(f"parameter mode must be 'periodic' or 'transient', got {self.mode!r}")
@@ -141,25 +135,14 @@ class FuselageSlave(slave_state.SnapshotState, Fmi2Slave):
             self._fail(f"parameter omega must be > 0 in periodic mode, got {self.omega}")
 
     # ------------------------------------------------------------------ stepping
-    def do_step(self, current_time: float, step_size: float) -> bool:
-        # Errors are logged and reported by returning False (fmi2DoStep then returns
-        # fmi2Discard), never by raising: pythonfmu 0.7's exception handler decrefs the
-        # slave class and instance once, and freeInstance does it again, which later
-        # crashes the host process in the garbage collector (measured).
-        try:
-            self._check_parameters()
-            if self.mode == "periodic":
-                self._step_periodic(current_time + step_size)
-            else:
-                self._step_transient(step_size)
-            self._s["time"] = current_time + step_size
-        except FuselageSlave._Failure:
-            return False
-        except Exception as exc:
-            self.log(f"fuselage FMU: doStep at t={current_time:g} failed: {type(exc).__name__}: {exc}",
-                     status=Fmi2Status.error)
-            return False
-        return True
+    def _step(self, current_time: float, step_size: float) -> None:
+        # (slave_state.GuardedStep.do_step: errors are logged, the step fails, nothing raises)
+        self._check_parameters()
+        if self.mode == "periodic":
+            self._step_periodic(current_time + step_size)
+        else:
+            self._step_transient(step_size)
+        self._s["time"] = current_time + step_size
 
     def _step_periodic(self, t_end):
         p = self._periodic

@@ -39,7 +39,7 @@ SCALARS = (("rotor.thrust", "thrust"), ("rotor.inflow_induced", "inflow_induced"
            ("rotor.azimuth", "azimuth"), ("periodic.residual", "residual"))
 
 
-class RotorSlave(slave_state.SnapshotState, Fmi2Slave):
+class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
     author = "helicosim"
     description = ("helicosim rotor: N_b blades (rigid or finite-element) in the rotating frame, "
                    "quasi-steady aerodynamics, inflow model, driven by hub motion (Xiong & Yu)")
@@ -120,18 +120,9 @@ class RotorSlave(slave_state.SnapshotState, Fmi2Slave):
                                        start=False, getter=lambda: bool(s["converged"])))
 
     # -- FMI calls --------------------------------------------------------------------
-    # No exception may leave a slave method: pythonfmu 0.7's exception handler releases
-    # the slave class and instance once more than it should, and the host process later
-    # crashes in the garbage collector (measured). Errors are logged (the host sees the
-    # message through its logger) and doStep returns False (fmi2Discard/fmi2Error); a
-    # model that failed to build makes every doStep fail with its message.
-    class _Failure(Exception):
-        pass
-
-    def _fail(self, message: str):
-        self.log(message, status=Fmi2Status.error)
-        raise RotorSlave._Failure(message)
-
+    # No exception may leave a slave method (slave_state.GuardedStep): errors are logged
+    # and doStep returns False; a model that failed to build makes every doStep fail with
+    # its message.
     def _parameters(self) -> dict:
         """The parameters the host set; keys without a default take their documented start
         value, derived ones are derived (parameters.validate)."""
@@ -160,21 +151,13 @@ class RotorSlave(slave_state.SnapshotState, Fmi2Slave):
             self._model = None
             self.log(self._init_error, status=Fmi2Status.error)
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
-        try:
-            if self._model is None:
-                self._fail(getattr(self, "_init_error", None) or "rotor model not initialized")
-            if self._s["mode"] == "periodic":
-                self._periodic_step()
-            else:
-                self._transient_step(current_time, step_size)
-        except RotorSlave._Failure:
-            return False
-        except Exception as exc:
-            self.log(f"rotor doStep at t={current_time:.6g} s failed: {exc}\n{traceback.format_exc()}",
-                     status=Fmi2Status.error)
-            return False
-        return True
+    def _step(self, current_time: float, step_size: float) -> None:
+        if self._model is None:
+            self._fail(getattr(self, "_init_error", None) or "rotor model not initialized")
+        if self._s["mode"] == "periodic":
+            self._periodic_step()
+        else:
+            self._transient_step(current_time, step_size)
 
     def _periodic_step(self):
         s, m = self._s, self._model
