@@ -20,18 +20,36 @@ from helicosim_fmi import contract
 from .fmu import Fmu
 
 
-class RotorPeriodic:
-    """Rotor FMU in periodic mode."""
+class PeriodicFmu:
+    """One FMU in periodic mode: each `step` sets one period of input coefficients, makes
+    one doStep of one period T = 2 pi / Omega, and returns the output coefficients."""
 
-    def __init__(self, fmu: Fmu, harmonics: int, blades: int, omega: float):
+    def __init__(self, fmu: Fmu, harmonics: int, omega: float, inputs: list[str], outputs: list[str]):
         self.fmu = fmu
         self.n = harmonics
-        self.blades = blades
         self.omega = omega
         self.period = 2.0 * np.pi / omega
         self.t = 0.0
-        self._junction = fmu.real_group(contract.junction_slot_names(harmonics))
-        self._hub = fmu.real_group(contract.hub_slot_names(harmonics))
+        self._in = fmu.real_group(inputs)
+        self._out = fmu.real_group(outputs)
+        self.calls = 0
+
+    def step(self, coefficients: np.ndarray) -> np.ndarray:
+        self._in.set(coefficients)
+        self.fmu.do_step(self.t, self.period)
+        self.t += self.period
+        self.calls += 1
+        return self._out.get().reshape(-1, 2 * self.n + 1)
+
+
+class RotorPeriodic(PeriodicFmu):
+    """Rotor FMU in periodic mode. `step`, paper 3 (a)-(b): junction motion coefficients
+    (6, 2N+1) in, hub-load coefficients (6, 2N+1) out."""
+
+    def __init__(self, fmu: Fmu, harmonics: int, blades: int, omega: float):
+        super().__init__(fmu, harmonics, omega, contract.junction_slot_names(harmonics),
+                         contract.hub_slot_names(harmonics))
+        self.blades = blades
         # blade quantities offered by this FMU (blade 1 decides)
         self.blade_quantities = sorted({m.group(2) for name in fmu.variables
                                         if (m := contract.BLADE_PERIODIC_RE.match(name))
@@ -45,15 +63,6 @@ class RotorPeriodic:
         self._blade = fmu.real_group(names) if names else None
         self.scalars = [s for s in contract.ROTOR_SCALARS if fmu.has(s)]
         self._scalars = fmu.real_group(self.scalars) if self.scalars else None
-        self.calls = 0
-
-    def step(self, junction: np.ndarray) -> np.ndarray:
-        """Paper 3 (a)-(b): one period of hub motion in, one period of hub loads out."""
-        self._junction.set(junction)
-        self.fmu.do_step(self.t, self.period)
-        self.t += self.period
-        self.calls += 1
-        return self._hub.get().reshape(len(contract.HUB_LOADS), 2 * self.n + 1)
 
     def newton_status(self) -> dict:
         """The rotor's own periodic solve: Newton iterations, residual, converged (if offered)."""
@@ -85,22 +94,10 @@ class RotorPeriodic:
         return dict(zip(self.scalars, map(float, self._scalars.get())))
 
 
-class FuselagePeriodic:
-    """Fuselage FMU in periodic mode."""
+class FuselagePeriodic(PeriodicFmu):
+    """Fuselage FMU in periodic mode. `step`, paper 3 (c): hub-load coefficients (6, 2N+1)
+    in, the periodic junction displacement (6, 2N+1) out."""
 
     def __init__(self, fmu: Fmu, harmonics: int, omega: float):
-        self.fmu = fmu
-        self.n = harmonics
-        self.period = 2.0 * np.pi / omega
-        self.t = 0.0
-        self._hub = fmu.real_group(contract.hub_slot_names(harmonics))
-        self._junction = fmu.real_group(contract.junction_slot_names(harmonics))
-        self.calls = 0
-
-    def step(self, hub_loads: np.ndarray) -> np.ndarray:
-        """Paper 3 (c): periodic fuselage response to one period of hub loads."""
-        self._hub.set(hub_loads)
-        self.fmu.do_step(self.t, self.period)
-        self.t += self.period
-        self.calls += 1
-        return self._junction.get().reshape(len(contract.JUNCTION), 2 * self.n + 1)
+        super().__init__(fmu, harmonics, omega, contract.hub_slot_names(harmonics),
+                         contract.junction_slot_names(harmonics))
