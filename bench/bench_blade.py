@@ -21,8 +21,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "fmus" / "rotor"))
-sys.path.insert(0, str(ROOT / "tests" / "blade"))
+sys.path.insert(0, str(ROOT / "tests" / "rotor" / "blade"))   # the test's closed-form reference
 
 from blade_reference import flap_frequencies, lag_frequencies  # noqa: E402
 from helicosim_rotor.blade.section import BladeSections  # noqa: E402
@@ -88,7 +87,7 @@ def tables():
 
 
 def timing():
-    from helicosim_rotor.cli_modes import compute_modes
+    from helicosim.modes_blade import compute_modes
     from helicosim_rotor.fmi import fourier
     from helicosim_rotor.kinematics import HubMotion
     from helicosim_rotor.rotor import RotorModel

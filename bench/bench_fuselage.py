@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "fmus" / "fuselage"))
 
-from helicosim_fuselage import FuselageModel, load_airframe, parse_airframe  # noqa: E402
+from helicosim_fuselage import FuselageModel, load_airframe, parse_airframe
 from helicosim_fuselage.modal import modal_analysis  # noqa: E402
 from helicosim_fuselage.periodic import PeriodicSolver  # noqa: E402
 from helicosim_fuselage.transient import NewmarkIntegrator  # noqa: E402

@@ -1,7 +1,7 @@
 """Example 2 of Xiong & Yu (section 4, Figs. 8-9): mid-span deflection of the nonlinear
 periodic beam by three methods. Prints figures; asserts nothing (the assertions are in
-tests/blade/test_example2.py, the model and its interpretation in
-tests/blade/example2_model.py).
+tests/rotor/blade/test_example2.py, the model and its interpretation in
+tests/rotor/blade/example2_model.py).
 
   1. quasi-linearization (section 2.8, eq. 31): helicosim_rotor.periodic, nt instants,
      started from the last period of the coarse march (which selects its branch);
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests" / "blade"))
+sys.path.insert(0, str(REPO / "tests" / "rotor" / "blade"))   # the test's model
 
 from example2_model import (NP2, Example2Beam, closed_form_omega1, collocation_times, mirror,  # noqa: E402
                             periodic_solution, richardson, symmetric_branch, time_march)

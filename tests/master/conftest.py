@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from master_testutil import B_DIVERGENT, B_SLOW, G  # noqa: E402
-import mockfmu  # noqa: E402
+# helper modules of this folder: pytest puts the folder on sys.path (rootdir-relative import)
+from master_testutil import B_DIVERGENT, B_SLOW, G
+import mockfmu
 
 
 @pytest.fixture(scope="session")

@@ -6,15 +6,12 @@ hand-derived closed form of the reverse-flow integrals, adaptive quadrature (sci
 time-domain solution (solve_ivp) that evaluates the hinge moment directly from (beta, beta').
 """
 
-import os
-import sys
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from reference_flapping import (  # noqa: E402
+from reference_flapping import (
     evaluate_beta,
     flap_equation_coefficients,
     nu_beta2_uniform_articulated,

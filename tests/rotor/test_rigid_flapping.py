@@ -19,14 +19,11 @@ What differs between the two, and why the tolerance is what it is:
   reference is run with the same option ("abs").
 """
 import dataclasses
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from reference_flapping import solve_flapping  # noqa: E402
+from reference_flapping import solve_flapping
 
 from helicosim_rotor.aero.quasi_steady import Airfoil
 from helicosim_rotor.fmi import fourier

@@ -16,7 +16,7 @@ from helicosim_rotor import linear_solvers, periodic
 from helicosim_rotor.fmi import contract, fourier
 from helicosim_rotor.rotor import RotorModel
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 
 
 def scenario_params(name: str, **overrides) -> dict:

@@ -1,6 +1,6 @@
 """Example 2 of Xiong & Yu (section 4, Example 2, Figs. 8-9): the nonlinear periodic beam.
 
-The model (tests/blade/example2_model.py, whose docstring gives the interpretation of the
+The model (tests/rotor/blade/example2_model.py, whose docstring gives the interpretation of the
 missing Fig. 8, the damping, EA and quadrature choices and the coexisting solutions) is
 the residual of eq. (30) for four of the project's 15-dof elements (moderate-deflection
 Green strain eq. 2, internal force eq. 6, exact tangent eq. 7). Its periodic response is

@@ -51,7 +51,7 @@ def test_shipped_scenario_blade_meets_its_frequency_targets(tmp_path):
     import subprocess
     import sys
     from pathlib import Path
-    repo = Path(__file__).resolve().parents[2]
+    repo = Path(__file__).resolve().parents[3]
     out = tmp_path / "modes.json"
     proc = subprocess.run([sys.executable, "-m", "helicosim.cli", "modes", str(repo / "scenarios" / "hover.toml"),
                            "--summary", str(out)], capture_output=True, text=True, cwd=tmp_path)
