@@ -129,9 +129,12 @@ def obtain_fmus(scenario: Scenario, fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None):
 
 def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None, summary=None,
         fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None, should_stop: Callable[[], bool] | None = None,
-        cwd=None) -> RunResult:
+        cwd=None, junction0=None) -> RunResult:
     """Run a scenario (path, TOML text, dict or Scenario) with `--set`-style overrides
-    ("key=value" strings). `mcap`/`summary` override output.mcap/output.summary."""
+    ("key=value" strings). `mcap`/`summary` override output.mcap/output.summary.
+    `junction0`: the partition iteration's initial junction motion ((6, 2N+1) coefficients,
+    e.g. a neighbouring point's `RunResult.junction`: a warm start); None starts from the
+    undeformed junction (ignored in rigid-hub)."""
     from helicosim_fmi import contract
 
     from .acceleration import make_acceleration
@@ -214,7 +217,8 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             rotor, fuselage,
             make_acceleration(scenario["coupling.acceleration"], scenario["coupling.relaxation"]),
             RelativeChange(tol), scenario["coupling.max_iterations"],
-            callback=on_iteration, should_stop=should_stop, harmonic_mask=mask)
+            callback=on_iteration, should_stop=should_stop, harmonic_mask=mask,
+            junction0=junction0)
         result = scheme.run()
 
         summary_data = build_summary(result)

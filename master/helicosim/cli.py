@@ -1,4 +1,4 @@
-"""The `cosim` command: run, build, modes, check.
+"""The `cosim` command: run, build, modes, check, sweep.
 
 Exit codes (contract): 0 converged / ok, 1 internal failure (the FMU's own message is
 shown), 2 bad input (one line "FILE: KEY: problem", no traceback), 3 not converged,
@@ -220,6 +220,72 @@ def cmd_check(args) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- sweep
+
+def cmd_sweep(args) -> int:
+    """`cosim sweep`: helicosim.sweep.run_sweep with a progress bar; exit 0 when every
+    point converged, 3 when any failed, 130 when interrupted (Ctrl-C or SIGTERM)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .sweep import load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", None, f"must be >= 1, got {args.workers}")
+    spec = load_sweep(args.sweep)          # every point validated before anything is built
+    stop = {"requested": False}
+
+    def on_signal(signum, frame):
+        stop["requested"] = True
+
+    old = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            old[sig] = signal.signal(sig, on_signal)
+        except ValueError:    # not the main thread
+            pass
+    bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                   TextColumn("{task.completed}/{task.total} done, {task.fields[failed]} failed, "
+                              "{task.fields[running]} running, {task.fields[eta]}"),
+                   TimeElapsedColumn(), console=display.console, transient=False)
+    task = bar.add_task(spec.name, total=len(spec.points), failed=0, running=0, eta="")
+
+    def on_progress(event, data):
+        if event == "start":
+            bar.update(task, completed=data["skipped"])
+            if data["skipped"]:
+                display.console.print(f"resume: {data['skipped']} of {data['total']} points done")
+            display.console.print(f"{data['workers']} workers")
+        elif event == "update":
+            eta = data["eta"]
+            bar.update(task, completed=data["done"], failed=data["failed"], running=data["running"],
+                       eta="" if eta is None else f"{eta:.0f} s left")
+        elif event == "point" and data["row"].get("status") != "converged":
+            r = data["row"]
+            bar.console.print(f"point {r['id']} ({r['origin']}): {r.get('status')}: {r.get('message')}")
+
+    try:
+        with bar:
+            res = run_sweep(spec, args.output, scheduler=args.scheduler, workers=args.workers,
+                            fmu_dir=args.fmu_dir, progress=on_progress,
+                            should_stop=lambda: stop["requested"])
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+    display.console.print(f"{len(spec.points)} points: {res.ran} run, {res.skipped} already done, "
+                          f"{res.failed} failed, {res.missing} missing ({res.wall_time:.1f} s)")
+    display.console.print(f"results: {res.parquet}, {res.csv}")
+    for p in res.plots:
+        display.console.print(f"plot: {p}")
+    if res.interrupted:
+        display.error("interrupted: the finished points are kept; run the same command again to resume")
+        return EXIT_INTERRUPTED
+    if res.failed or res.missing:
+        display.error(f"{res.failed + res.missing} of {len(spec.points)} points did not converge "
+                      f"or have no result (see results.csv, status and message)")
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- main
 
 def build_parser() -> argparse.ArgumentParser:
@@ -260,6 +326,19 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="check a fuselage FMU against the junction contract")
     c.add_argument("fmu", metavar="FUSELAGE.fmu")
     c.set_defaults(func=cmd_check)
+
+    w = sub.add_parser("sweep", help="run a sweep of a scenario over speeds, airframes and "
+                       "parameters on Dask (local processes, or an existing cluster)")
+    w.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (docs/sweeps.md)")
+    w.add_argument("-o", "--output", metavar="DIR",
+                   help="output folder (default results/<sweep name>); an existing one is resumed")
+    w.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 (default: a local cluster)")
+    w.add_argument("--workers", type=int, metavar="N",
+                   help="local cluster: worker processes (default: the machine's cores)")
+    w.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
+                   help="where the FMUs are built once, or reused (default build/fmus)")
+    w.set_defaults(func=cmd_sweep)
     return p
 
 

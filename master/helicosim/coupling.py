@@ -87,8 +87,11 @@ class PartitionIteration:
                  acceleration: Acceleration, measure: RelativeChange, max_iterations: int,
                  callback: IterationCallback | None = None,
                  should_stop: Callable[[], bool] | None = None,
-                 harmonic_mask: np.ndarray | None = None):
+                 harmonic_mask: np.ndarray | None = None, junction0: np.ndarray | None = None):
         self.rotor = rotor
+        # initial iterate x_0 (a warm start, e.g. a neighbouring sweep point's converged
+        # junction motion); None: the undeformed junction x_0 = 0
+        self.junction0 = None if junction0 is None else np.array(junction0, dtype=float)
         self.mask = None if harmonic_mask is None else np.asarray(harmonic_mask, dtype=float)
         self.fuselage = fuselage
         self.acceleration = acceleration
@@ -127,6 +130,10 @@ class PartitionIteration:
         t0 = time.perf_counter()
         shape = (len(contract.JUNCTION), 2 * self.rotor.n + 1)
         x = np.zeros(shape)
+        if self.junction0 is not None and self.fuselage is not None:
+            if self.junction0.shape != shape:
+                raise ValueError(f"junction0 has shape {self.junction0.shape}, expected {shape}")
+            x = self._filter(self.junction0.copy())
         newton: list[dict] = []
 
         if self.fuselage is None:  # rigid-hub: the junction is held still

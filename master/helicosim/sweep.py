@@ -1,0 +1,695 @@
+"""Sweeps (`cosim sweep`): many coupled runs of one base scenario on Dask (docs/sweeps.md).
+
+A sweep file names a base scenario and the swept keys:
+
+    scenario = "forward.toml"                 # relative to the sweep file
+    [grid]                                    # full factorial, first key varies slowest
+    "flight.speed" = [0.0, 20.0, 40.0]
+    "fuselage.airframe" = ["../a.toml", "../b.toml"]
+    [[cases]]                                 # explicit points, added to the grid
+    "flight.speed" = 80.0
+    [sweep]
+    name = "speed-sweep"
+    warm_start = true
+
+Every point is validated in the client (the scenario loader, with the point's values as
+overrides) before anything is built or submitted; the FMUs are built once in the client and
+only their paths (local cluster) or bytes (an existing cluster) go to the workers. Each point
+is one `helicosim.run` in a worker process, writing DIR/points/<id>/{run.mcap, summary.json,
+row.json, junction.json}; DIR/results.parquet and results.csv are assembled from the
+row.json files, so a finished point is never lost, and a second run on the same DIR skips
+the converged points (resume).
+
+Warm start: the points form chains along the first swept key (all other swept keys equal);
+a point starts its partition iteration from the converged junction motion of its
+predecessor in the chain (the nearest smaller value of the first key), submitted when the
+predecessor finishes. The chains are fixed by the sweep file, not by the workers or the
+order of completion, so the numbers do not depend on the number of workers either way.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import tempfile
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from helicosim_fmi import toml_input
+
+from .errors import InputError
+from .scenario import KEYS, PATH_KEYS, SET_SOURCE, TABLES, Scenario, load_scenario
+
+SWEEP_TOP_LEVEL = ("scenario", "grid", "cases", "sweep")
+SWEEP_OPTIONS = {"name": str, "warm_start": bool}
+RESERVED = ("output.mcap", "output.summary")   # the sweep writes each point's outputs
+DEFAULT_FMU_DIR = Path("build") / "fmus"
+
+# progress(event, data): "start" {total, skipped, workers}, "update" {done, failed,
+# running, total, eta}, "point" {row}
+Progress = Callable[[str, dict], None]
+
+
+# --------------------------------------------------------------------------- the sweep file
+
+@dataclass
+class Point:
+    index: int
+    id: str
+    origin: str                   # "grid point 3" or "cases[1]"
+    values: dict[str, Any]        # swept key -> value as written in the sweep file
+    overrides: list[str]          # the `--set` strings of this point (paths absolute)
+    scenario: Scenario            # validated
+    previous: str | None = None   # warm start: the id of the predecessor in its chain
+
+    def describe(self) -> str:
+        return f"{self.origin} ({', '.join(f'{k}={_short(v)}' for k, v in self.values.items())})"
+
+
+@dataclass
+class SweepSpec:
+    path: Path
+    name: str
+    scenario_path: Path
+    keys: list[str]               # swept keys: the grid's, then keys only the cases set
+    points: list[Point]
+    warm_start: bool
+
+
+def _short(v) -> str:
+    if isinstance(v, str) and v.endswith(".toml"):
+        return Path(v).stem
+    return repr(v) if isinstance(v, str) else str(v)
+
+
+def toml_value(v) -> str:
+    """A Python value as a TOML value (the `--set` syntax)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(str(k))} = {toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def _check_key(file, key: str, where: str) -> None:
+    if key not in KEYS:
+        hint = " (a table; sweep one of its keys)" if key in TABLES else ""
+        raise InputError(file, key, f"{where}: unknown scenario key{hint}")
+    if key in RESERVED:
+        raise InputError(file, key, f"{where}: the sweep writes each point's outputs to DIR/points/<id>/; "
+                         "this key cannot be swept")
+
+
+def point_id(overrides: list[str], scenario_text: str) -> str:
+    h = hashlib.sha256(scenario_text.encode())
+    for o in sorted(overrides):
+        h.update(b"\0" + o.encode())
+    return h.hexdigest()[:12]
+
+
+def load_sweep(path) -> SweepSpec:
+    """Read and validate a sweep file and every point's scenario (InputError: exit 2)."""
+    path = Path(path)
+    text, tree = toml_input.read(path)
+    f = str(path)
+    for k in tree:
+        if k not in SWEEP_TOP_LEVEL:
+            raise InputError(f, k, f"unknown sweep key (expected {', '.join(SWEEP_TOP_LEVEL)})")
+    if "scenario" not in tree:
+        raise InputError(f, "scenario", "missing: name the base scenario file")
+    if not isinstance(tree["scenario"], str):
+        raise InputError(f, "scenario", "must be a file name (string)")
+    scenario_path = (path.parent / tree["scenario"]).resolve()
+    if not scenario_path.is_file():
+        raise InputError(f, "scenario", f"base scenario not found: {scenario_path}")
+
+    opts = tree.get("sweep", {})
+    if not isinstance(opts, dict):
+        raise InputError(f, "sweep", "must be a table")
+    for k, v in opts.items():
+        if k not in SWEEP_OPTIONS:
+            raise InputError(f, f"sweep.{k}", f"unknown option (expected {', '.join(SWEEP_OPTIONS)})")
+        if not isinstance(v, SWEEP_OPTIONS[k]):
+            raise InputError(f, f"sweep.{k}", f"expected a {SWEEP_OPTIONS[k].__name__}, got {v!r}")
+    name = opts.get("name", path.stem)
+    warm = opts.get("warm_start", False)
+
+    grid = tree.get("grid", {})
+    if not isinstance(grid, dict):
+        raise InputError(f, "grid", "must be a table of key = [values]")
+    for k, vals in grid.items():
+        _check_key(f, k, "grid")
+        if not isinstance(vals, list):
+            raise InputError(f, k, f"grid: expected an array of values, got {vals!r}")
+        if not vals:
+            raise InputError(f, k, "grid: empty array (no values to sweep)")
+    cases = tree.get("cases", [])
+    if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+        raise InputError(f, "cases", "must be an array of tables ([[cases]])")
+    for i, case in enumerate(cases):
+        if not case:
+            raise InputError(f, f"cases[{i}]", "empty case (no keys)")
+        for k in case:
+            _check_key(f, k, f"cases[{i}]")
+    if not grid and not cases:
+        raise InputError(f, "grid", "empty sweep: give [grid] values or [[cases]]")
+
+    keys = list(grid)
+    for case in cases:
+        keys += [k for k in case if k not in keys]
+
+    raw: list[tuple[str, dict]] = []
+    if grid:
+        for j, combo in enumerate(itertools.product(*grid.values())):
+            raw.append((f"grid point {j}", dict(zip(grid, combo))))
+    for i, case in enumerate(cases):
+        raw.append((f"cases[{i}]", dict(case)))
+
+    base_text = toml_input.read_text(scenario_path)
+    points: list[Point] = []
+    seen: set[str] = set()
+    for origin, values in raw:
+        overrides = []
+        for k, v in values.items():
+            if k in PATH_KEYS and isinstance(v, str):
+                v = str((path.parent / Path(v).expanduser()).resolve())
+            try:
+                overrides.append(f"{k}={toml_value(v)}")
+            except TypeError as exc:
+                raise InputError(f, k, f"{origin}: {exc}") from None
+        label = f"{origin} ({', '.join(f'{k}={_short(v)}' for k, v in values.items())})"
+        try:
+            sc = load_scenario(scenario_path, overrides, purpose="run")
+        except InputError as exc:
+            if exc.file == SET_SOURCE:
+                raise InputError(f, exc.key, f"{label}: {exc.message}") from None
+            raise InputError(exc.file, exc.key, f"{exc.message} (in {label} of {f})") from None
+        pid = point_id(overrides, base_text)
+        if pid in seen:      # a case that repeats a grid point: run it once
+            continue
+        seen.add(pid)
+        points.append(Point(len(points), pid, origin, values, overrides, sc))
+    if warm:
+        _chain(points, keys)
+    return SweepSpec(path=path, name=name, scenario_path=scenario_path, keys=keys, points=points,
+                     warm_start=warm)
+
+
+def _chain(points: list[Point], keys: list[str]) -> None:
+    """Warm-start chains: the points that share every swept key but the first, ordered by
+    the first key; each point's predecessor is the previous one in its chain."""
+    first, rest = keys[0], keys[1:]
+    groups: dict[str, list[Point]] = {}
+    for p in points:
+        g = json.dumps([str(p.scenario[k]) for k in rest])
+        groups.setdefault(g, []).append(p)
+    for members in groups.values():
+        try:
+            members = sorted(members, key=lambda p: (float(p.scenario[first]), p.index))
+        except (TypeError, ValueError):
+            pass      # not numbers: the order of the sweep file
+        for a, b in zip(members, members[1:]):
+            b.previous = a.id
+
+
+# --------------------------------------------------------------------------- rows
+
+def _nb_amplitude(series: dict | None, blades: int) -> float | None:
+    if not isinstance(series, dict):
+        return None
+    cos, sin = series.get("cos") or [], series.get("sin") or []
+    if len(cos) < blades or len(sin) < blades or cos[blades - 1] is None or sin[blades - 1] is None:
+        return None
+    return math.hypot(cos[blades - 1], sin[blades - 1])
+
+
+def _fourier_leaves(tree, prefix: str):
+    """(path, Fourier dict) of every {"mean", "cos", "sin"} dict in a nested dict."""
+    if isinstance(tree, dict):
+        if "cos" in tree and "sin" in tree:
+            yield prefix, tree
+            return
+        for k, v in tree.items():
+            yield from _fourier_leaves(v, f"{prefix}.{k}")
+
+
+def row_from_summary(summary: dict, blades: int) -> dict:
+    """The result columns of one point from its summary JSON: converged, iterations,
+    residual, thrust, mu, trim controls (summary["trim"], if any), the mean and N_b/rev
+    amplitude of each hub load, and the N_b/rev amplitude of every station acceleration
+    the summary holds (`stations.<name>.<ax|ay|az>`, if any)."""
+    row: dict[str, Any] = {"converged": bool(summary.get("converged")),
+                           "iterations": summary.get("iterations"),
+                           "residual": summary.get("residual"),
+                           "thrust": summary.get("thrust"), "mu": summary.get("mu")}
+    trim = summary.get("trim")
+    if isinstance(trim, dict):
+        def flat(t, pre):
+            for k, v in t.items():
+                if isinstance(v, dict):
+                    yield from flat(v, f"{pre}.{k}")
+                elif isinstance(v, (int, float, bool)) or v is None:
+                    yield f"{pre}.{k}", v
+        row.update(dict(flat(trim, "trim")))
+    for name, series in (summary.get("hub_loads") or {}).items():
+        row[f"hub.{name}.mean"] = series.get("mean")
+        row[f"hub.{name}.nbrev"] = _nb_amplitude(series, blades)
+    stations = summary.get("stations")
+    flat_stations = {k: v for k, v in summary.items() if k.startswith("stations.")}
+    for p, series in itertools.chain(_fourier_leaves(stations, "stations") if stations else (),
+                                     ((k, v) for k, v in flat_stations.items() if isinstance(v, dict))):
+        row[f"{p}.nbrev"] = _nb_amplitude(series, blades)
+    return row
+
+
+def _json_value(v):
+    if isinstance(v, Path):
+        return str(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _write_json(path: Path, data) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:6]}")
+    tmp.write_text(json.dumps(data, indent=1, default=str) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+# --------------------------------------------------------------------------- worker side
+
+def _local_fmu(ref) -> str:
+    """A shipped FMU on this worker: a path, or (name, sha256, bytes) written once into a
+    per-machine cache folder keyed by the content hash."""
+    if isinstance(ref, (str, Path)):
+        return str(ref)
+    name, digest, data = ref
+    folder = Path(tempfile.gettempdir()) / "helicosim-fmus" / digest
+    target = folder / name
+    if not target.is_file():
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{name}.{os.getpid()}.partial"
+        tmp.write_bytes(data)
+        os.replace(tmp, target)
+    return str(target)
+
+
+def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
+    """One sweep point in a worker: helicosim.run; never raises. Writes row.json and
+    junction.json in the point's folder and returns {"row": ..., "junction": ...}."""
+    import numpy as np
+
+    from .api import run
+
+    t0 = time.perf_counter()
+    point_dir = Path(task["dir"])
+    point_dir.mkdir(parents=True, exist_ok=True)
+    scenario: Scenario = task["scenario"]
+    row = dict(task["row"])
+    try:
+        from distributed import get_worker
+        row["worker"] = f"{get_worker().address} pid {os.getpid()}"
+    except Exception:
+        row["worker"] = f"pid {os.getpid()}"
+    stop_name = task.get("stop_event")
+    should_stop = None
+    if stop_name:
+        try:
+            from distributed import Event
+            ev = Event(stop_name)
+
+            def should_stop():
+                try:
+                    return ev.is_set()
+                except Exception:   # the scheduler is gone: finish the point and write it
+                    return False
+        except Exception:
+            should_stop = None
+    junction = None
+    try:
+        rotor = _local_fmu(rotor_ref)
+        if fuselage_ref is not None:
+            scenario.values["fuselage.fmu"] = Path(_local_fmu(fuselage_ref))
+            scenario.values["fuselage.airframe"] = None
+        res = run(scenario, mcap=point_dir / "run.mcap", summary=point_dir / "summary.json",
+                  rotor_fmu=rotor, should_stop=should_stop,
+                  junction0=None if junction0 is None else np.asarray(junction0))
+        row.update(row_from_summary(res.summary, scenario["rotor.blades"]))
+        row.update(status=res.status, message=res.message)
+        if res.junction is not None and res.converged:
+            junction = np.asarray(res.junction).tolist()
+    except BaseException as exc:      # a point's failure is a row, not a crash of the sweep
+        row.update(status="failed", converged=False,
+                   message=f"{exc.__class__.__name__}: {' '.join(str(exc).split())}"[:2000])
+        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+            row["status"] = "interrupted"
+    row["wall_time"] = time.perf_counter() - t0
+    row = {k: _json_value(v) for k, v in row.items()}
+    if row["status"] != "interrupted":
+        _write_json(point_dir / "junction.json", junction)
+        _write_json(point_dir / "row.json", row)
+    return {"row": row, "junction": junction}
+
+
+# --------------------------------------------------------------------------- client side
+
+@dataclass
+class SweepResult:
+    """The outcome of `run_sweep`: the table (one row per point, pandas), counts, paths."""
+
+    spec: SweepSpec
+    directory: Path
+    table: Any                    # pandas.DataFrame
+    ran: int                      # points run this time
+    skipped: int                  # points already done (resume)
+    failed: int                   # points whose status is not "converged"
+    missing: int                  # points without a result (interrupted)
+    interrupted: bool
+    parquet: Path
+    csv: Path
+    plots: list[Path] = field(default_factory=list)
+    wall_time: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return not self.failed and not self.missing and not self.interrupted
+
+
+def _base_row(spec: SweepSpec, p: Point, warm: str | None) -> dict:
+    row = {"index": p.index, "id": p.id, "origin": p.origin}
+    for k in spec.keys:
+        v = p.values.get(k, p.scenario[k])
+        row[k] = str(v) if isinstance(v, Path) else v
+    row["warm_start_from"] = warm or ""
+    return row
+
+
+def _read_row(point_dir: Path) -> dict | None:
+    try:
+        return json.loads((point_dir / "row.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _read_junction(point_dir: Path):
+    try:
+        return json.loads((point_dir / "junction.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _start_client(scheduler: str | None, workers: int | None):
+    import logging
+
+    from distributed import Client, LocalCluster
+    if scheduler:
+        return Client(scheduler, timeout="20s"), None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int | None = None,
+              fmu_dir=DEFAULT_FMU_DIR, ship: str = "auto", progress: Progress | None = None,
+              should_stop: Callable[[], bool] | None = None) -> SweepResult:
+    """Run a sweep file (or a loaded SweepSpec) on Dask and write DIR/results.parquet,
+    results.csv and plots/. `scheduler`: an existing cluster's address (tcp://host:8786);
+    None starts a local cluster of `workers` processes (default: the cores). `ship`:
+    "path" (workers read the client's FMU files), "bytes" (the FMU bytes go to each
+    worker once), "auto" (paths on a local cluster, bytes on an existing one).
+    Raises InputError for a bad sweep file before anything is built."""
+    from . import build
+    from .fmu import sha256_file
+
+    t_start = time.perf_counter()
+    spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
+    emit = progress or (lambda e, d: None)
+    should_stop = should_stop or (lambda: False)
+    out = Path(out_dir if out_dir is not None else Path("results") / spec.name).resolve()
+    points_dir = out / "points"
+    by_id = {p.id: p for p in spec.points}
+
+    # resume: converged points are done
+    done: dict[str, dict] = {}
+    for p in spec.points:
+        r = _read_row(points_dir / p.id)
+        if r is not None and r.get("status") == "converged":
+            done[p.id] = r
+    todo = [p for p in spec.points if p.id not in done]
+    skipped = len(done)
+
+    ran = 0
+    interrupted = False
+    if todo:
+        fmu_dir = Path(fmu_dir)
+        rotor_path = Path(build.build_rotor(fmu_dir)).resolve()
+        fuselage_paths: dict[str, Path] = {}
+        for p in todo:
+            sc = p.scenario
+            if sc.configuration != "coupled":
+                continue
+            if sc["fuselage.fmu"] is not None:
+                fuselage_paths[p.id] = Path(sc["fuselage.fmu"]).resolve()
+            else:
+                fuselage_paths[p.id] = Path(build.build_fuselage(sc["fuselage.airframe"], fmu_dir)).resolve()
+
+        client, cluster = _start_client(scheduler, workers)
+        try:
+            mode = ship if ship != "auto" else ("bytes" if scheduler else "path")
+            refs: dict[Path, Any] = {}
+
+            def ref(path: Path):
+                if path not in refs:
+                    if mode == "bytes":
+                        data = (path.name, sha256_file(path)[:16], path.read_bytes())
+                        refs[path] = client.scatter(data, broadcast=True)
+                    else:
+                        refs[path] = str(path)
+                return refs[path]
+
+            stop_name = f"helicosim-sweep-stop-{uuid.uuid4().hex}"
+            from distributed import Event
+            stop_event = Event(stop_name, client=client)
+            nthreads = sum(client.nthreads().values()) or 1
+            emit("start", {"total": len(spec.points), "skipped": skipped, "workers": nthreads})
+
+            waiting = {p.id for p in todo}
+            futures: dict[Any, str] = {}
+            failed = 0
+            t_run = time.perf_counter()
+
+            def submit(p: Point, junction0, warm_from):
+                task = {"dir": str(points_dir / p.id), "scenario": p.scenario,
+                        "row": _base_row(spec, p, warm_from), "stop_event": stop_name}
+                fus = fuselage_paths.get(p.id)
+                fut = client.submit(run_point, task, ref(rotor_path),
+                                    ref(fus) if fus is not None else None, junction0,
+                                    key=f"point-{p.id}-{uuid.uuid4().hex[:6]}", pure=False)
+                futures[fut] = p.id
+                waiting.discard(p.id)
+
+            def ready(p: Point) -> bool:
+                return (not spec.warm_start or p.previous is None or p.previous in done
+                        or p.previous not in by_id)
+
+            def release(p: Point):
+                if not spec.warm_start or p.previous is None:
+                    submit(p, None, None)
+                    return
+                j = _read_junction(points_dir / p.previous) if p.previous in done else None
+                prev_row = done.get(p.previous)
+                ok = prev_row is not None and prev_row.get("status") == "converged" and j is not None
+                submit(p, j if ok else None, p.previous if ok else None)
+
+            for p in todo:
+                if ready(p):
+                    release(p)
+
+            from distributed import wait
+            while futures:
+                if should_stop():
+                    interrupted = True
+                    break
+                try:
+                    finished, _ = wait(list(futures), timeout=0.5, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    finished = []
+                for fut in finished:
+                    pid = futures.pop(fut)
+                    p = by_id[pid]
+                    try:
+                        out_ = fut.result()
+                        row = out_["row"]
+                    except Exception as exc:     # the worker died, or the task could not run
+                        row = _base_row(spec, p, None)
+                        row.update(status="failed", converged=False,
+                                   message=f"worker failed: {exc.__class__.__name__}: {exc}"[:2000],
+                                   wall_time=None, worker=None)
+                        _write_json(points_dir / p.id / "junction.json", None)
+                    if row.get("status") == "interrupted":
+                        continue
+                    _write_json(points_dir / p.id / "row.json", row)   # also when the worker could not
+                    done[pid] = row
+                    ran += 1
+                    if row.get("status") != "converged":
+                        failed += 1
+                    emit("point", {"row": row})
+                    for q in todo:          # the successors now ready
+                        if q.id in waiting and q.previous == pid:
+                            release(q)
+                n_done = ran
+                elapsed = time.perf_counter() - t_run
+                remaining = len(todo) - n_done
+                eta = elapsed / n_done * remaining / 1.0 if n_done else None
+                emit("update", {"done": n_done + skipped, "failed": failed,
+                                "running": min(len(futures), nthreads), "total": len(spec.points),
+                                "eta": eta})
+            if interrupted:
+                stop_event.set()    # running points end at their next iteration, "interrupted"
+                try:
+                    wait(list(futures), timeout=30)
+                except (TimeoutError, Exception):
+                    pass
+                for fut, pid in list(futures.items()):
+                    if fut.done():
+                        try:
+                            row = fut.result()["row"]
+                        except Exception:
+                            continue
+                        if row.get("status") != "interrupted":
+                            _write_json(points_dir / pid / "row.json", row)
+                            done[pid] = row
+                            ran += 1
+                client.cancel(list(futures))
+        finally:
+            try:
+                client.close(timeout=10)
+            except Exception:
+                pass
+            if cluster is not None:
+                try:
+                    cluster.close(timeout=10)
+                except Exception:
+                    pass
+
+    table, parquet, csv = write_results(spec, out)
+    plots = write_plots(spec, table, out / "plots")
+    statuses = list(table["status"]) if "status" in table else []
+    n_failed = sum(1 for s in statuses if s not in ("converged", None) and s == s)
+    missing = len(spec.points) - sum(1 for s in statuses if isinstance(s, str))
+    return SweepResult(spec=spec, directory=out, table=table, ran=ran, skipped=skipped,
+                       failed=n_failed, missing=missing, interrupted=interrupted, parquet=parquet,
+                       csv=csv, plots=plots, wall_time=time.perf_counter() - t_start)
+
+
+# --------------------------------------------------------------------------- outputs
+
+def write_results(spec: SweepSpec, out: Path):
+    """DIR/results.parquet and results.csv from the points' row.json files (one row per
+    point of the sweep, in sweep order; a point without a result has an empty status)."""
+    import pandas as pd
+    rows = []
+    for p in spec.points:
+        r = _read_row(out / "points" / p.id)
+        if r is None:
+            r = _base_row(spec, p, None)
+            r.update(status=None, converged=False)
+        rows.append(r)
+    table = pd.DataFrame(rows)
+    first = ["index", "id", "origin", *spec.keys, "status", "converged", "iterations", "residual",
+             "thrust", "mu"]
+    cols = [c for c in first if c in table] + [c for c in table if c not in first]
+    table = table[cols]
+    for k in spec.keys:   # mixed-type columns (e.g. numbers and text) are stored as text
+        if table[k].map(type).nunique() > 1:
+            table[k] = table[k].map(lambda v: v if isinstance(v, str) else json.dumps(v))
+    out.mkdir(parents=True, exist_ok=True)
+    parquet, csv = out / "results.parquet", out / "results.csv"
+    table.to_parquet(parquet, index=False)
+    table.to_csv(csv, index=False)
+    return table, parquet, csv
+
+
+def _label(v) -> str:
+    return _short(v) if isinstance(v, str) else str(v)
+
+
+def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
+    """plots/hub_loads.png (the N_b/rev hub loads) and, when the summaries hold station
+    accelerations, plots/pilot_seat.png, against the first swept key, one curve per value
+    of the second."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    if not spec.keys or table.empty:
+        return []
+    x_key = spec.keys[0]
+    g_key = spec.keys[1] if len(spec.keys) > 1 else None
+    ok = table[table["status"] == "converged"] if "status" in table else table
+    if ok.empty:
+        return []
+    try:
+        xs_all = ok[x_key].astype(float)
+        numeric = True
+    except (TypeError, ValueError):
+        numeric = False
+    groups = [(None, ok)] if g_key is None else [(v, ok[ok[g_key] == v]) for v in dict.fromkeys(ok[g_key])]
+    blades = spec.points[0].scenario["rotor.blades"]
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def draw(columns, titles, ylabels, filename, suptitle):
+        ncol = 3
+        nrow = math.ceil(len(columns) / ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(12, 3.6 * nrow), squeeze=False)
+        for ax, col, title, yl in zip(axes.flat, columns, titles, ylabels):
+            for gv, sub in groups:
+                sub = sub.sort_values(x_key) if numeric else sub
+                x = sub[x_key].astype(float) if numeric else np.arange(len(sub))
+                ax.plot(x, sub[col].astype(float), "o-", label=_label(gv) if gv is not None else None)
+            ax.set_title(title)
+            ax.set_xlabel(x_key)
+            ax.set_ylabel(yl)
+            ax.grid(True, alpha=0.3)
+        for ax in list(axes.flat)[len(columns):]:
+            ax.set_visible(False)
+        if g_key is not None:
+            axes.flat[0].legend(title=g_key, fontsize=8)
+        fig.suptitle(suptitle)
+        fig.tight_layout()
+        path = folder / filename
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
+    loads = [c for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz") if f"hub.{c}.nbrev" in ok]
+    if loads:
+        draw([f"hub.{c}.nbrev" for c in loads], [f"{c}, {blades}/rev" for c in loads],
+             ["N" if c.startswith("F") else "N m" for c in loads], "hub_loads.png",
+             f"{spec.name}: {blades}/rev hub loads on the fuselage (amplitude)")
+    pilot = [c for c in ok if c.startswith("stations.pilot") and c.endswith(".nbrev")]
+    if pilot:
+        draw(pilot, [c.split(".")[-2] + f", {blades}/rev" for c in pilot], ["m/s^2"] * len(pilot),
+             "pilot_seat.png", f"{spec.name}: {blades}/rev pilot-seat vibration (amplitude)")
+    return written
