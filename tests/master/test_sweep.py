@@ -1,0 +1,208 @@
+"""cosim sweep (helicosim.sweep): every row equals a direct helicosim.run of the same point,
+the existing-cluster path (a dask scheduler and worker started as separate processes),
+failure and resume, warm starts, and bad sweep files rejected (exit 2) before anything runs.
+
+Rigid blades throughout (runs of 1-2 s); the clusters have 1-2 worker processes."""
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import helicosim
+from helicosim import cli
+from helicosim.errors import InputError
+from helicosim.sweep import load_sweep, run_sweep, toml_value
+
+REPO = Path(__file__).resolve().parents[2]
+FMUS = REPO / "build" / "fmus"
+AIRFRAMES = REPO / "fmus" / "fuselage" / "airframes"
+FORWARD_RIGID = REPO / "scenarios" / "forward-rigid.toml"
+HOVER_RIGID = REPO / "scenarios" / "hover-rigid.toml"
+
+# the compared columns: every number of a row that comes from the run
+NUMBERS = ["iterations", "residual", "thrust", "mu"] + [
+    f"hub.{c}.{s}" for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz") for s in ("mean", "nbrev")]
+
+
+def write_sweep(folder: Path, body: str, scenario=FORWARD_RIGID) -> Path:
+    path = folder / "sweep.toml"
+    path.write_text(f"scenario = {json.dumps(str(scenario))}\n" + body)
+    return path
+
+
+FOUR_POINTS = f"""
+[grid]
+"flight.speed" = [40.0, 54.79]
+"fuselage.airframe" = [{json.dumps(str(AIRFRAMES / "as350-class.toml"))},
+                       {json.dumps(str(AIRFRAMES / "shaft-only.toml"))}]
+"""
+
+
+def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
+    """4 points (2 speeds x 2 airframes) on a local cluster of 2 processes; warm starts off,
+    so each point's iteration path is the direct run's: the numbers must agree to 1e-12
+    (the workers run with one BLAS thread, the test process may not: the last bits may
+    differ, so bitwise equality is not required)."""
+    sweep = write_sweep(tmp_path, FOUR_POINTS + '[sweep]\nname = "four"\n')
+    res = run_sweep(sweep, tmp_path / "out", workers=2, fmu_dir=FMUS)
+    assert res.success and res.ran == 4 and res.skipped == 0
+    table = pd.read_parquet(res.parquet)
+    assert len(table) == 4 and list(table["status"]) == ["converged"] * 4
+    assert pd.read_csv(res.csv).shape[0] == 4
+    assert (tmp_path / "out" / "plots" / "hub_loads.png").is_file()
+    assert table["worker"].nunique() >= 1
+    for p, (_, row) in zip(res.spec.points, table.iterrows()):
+        assert row["id"] == p.id and (tmp_path / "out" / "points" / p.id / "run.mcap").is_file()
+        direct = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / f"direct-{p.id}.mcap",
+                               fmu_dir=FMUS)
+        assert direct.converged
+        summary = json.loads((tmp_path / "out" / "points" / p.id / "summary.json").read_text())
+        blades = direct.scenario["rotor.blades"]
+        expect = {"iterations": direct.iterations, "residual": direct.residual,
+                  "thrust": direct.scalars["rotor.thrust"], "mu": direct.scalars["rotor.mu"]}
+        for i, c in enumerate(("Fx", "Fy", "Fz", "Mx", "My", "Mz")):
+            h = direct.hub_loads[i]
+            n = (len(h) - 1) // 2
+            expect[f"hub.{c}.mean"] = h[0]
+            expect[f"hub.{c}.nbrev"] = np.hypot(h[blades], h[n + blades])
+        for col in NUMBERS:
+            assert row[col] == pytest.approx(expect[col], rel=1e-12, abs=1e-12 * max(1.0, abs(expect[col]))), col
+        assert summary["hub_loads"]["Fz"]["mean"] == row["hub.Fz.mean"]
+    # the warm-start hook: started at its own converged junction motion (a fixed point to the
+    # coupling tolerance), a point converges in a fraction of the cold iterations (not in one:
+    # the coupled map amplifies the 1e-6 error of the start by its large eigenvalues, the
+    # added-mass instability of docs/coupling.md) to the same answer
+    again = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / "again.mcap", fmu_dir=FMUS,
+                          junction0=direct.junction)
+    assert again.converged and again.iterations <= direct.iterations // 3
+    assert np.allclose(again.hub_loads, direct.hub_loads, rtol=0,
+                       atol=1e-4 * np.abs(direct.hub_loads).max())
+
+
+def test_warm_start_chains_and_agreement(tmp_path):
+    """Warm start: the second speed of each airframe starts from the first's junction motion;
+    the converged answers agree with the cold ones to the coupling tolerance (1e-6 on the
+    junction motion: 1e-4 relative on the hub loads leaves a factor 40 over the measured
+    2.5e-6)."""
+    cold = write_sweep(tmp_path, '[grid]\n"flight.speed" = [54.79, 40.0]\n')
+    spec = load_sweep(cold)
+    assert all(p.previous is None for p in spec.points)
+    warm_path = tmp_path / "warm.toml"
+    warm_path.write_text(cold.read_text() + "[sweep]\nwarm_start = true\n")
+    warm = load_sweep(warm_path)
+    # the chain runs along increasing speed, whatever the order in the file
+    assert warm.points[1].previous is None and warm.points[0].previous == warm.points[1].id
+    a = run_sweep(cold, tmp_path / "cold", workers=1, fmu_dir=FMUS)
+    b = run_sweep(warm, tmp_path / "warm", workers=1, fmu_dir=FMUS)
+    assert a.success and b.success
+    assert list(b.table["warm_start_from"]) == [warm.points[1].id, ""]
+    assert b.table["iterations"][0] < a.table["iterations"][0]
+    assert b.table["iterations"][1] == a.table["iterations"][1]      # the cold start of the chain
+    for c in ("Fz", "Mx", "My"):
+        ref = a.table[f"hub.{c}.nbrev"][0]
+        assert b.table[f"hub.{c}.nbrev"][0] == pytest.approx(ref, rel=1e-4)
+
+
+def test_failed_point_exits_3_and_resume_redoes_only_it(tmp_path):
+    sweep = write_sweep(tmp_path, '[grid]\n"flight.speed" = [0.0]\n'
+                        '[[cases]]\n"coupling.max_iterations" = 1\n', scenario=HOVER_RIGID)
+    out = tmp_path / "out"
+    code = cli.main(["sweep", str(sweep), "-o", str(out), "--workers", "1", "--fmu-dir", str(FMUS)])
+    assert code == cli.EXIT_NOT_CONVERGED
+    table = pd.read_parquet(out / "results.parquet")
+    assert list(table["status"]) == ["converged", "not-converged"]
+    assert "not converged after 1 iterations" in table["message"][1]
+    good = out / "points" / table["id"][0] / "row.json"
+    stamp = good.stat().st_mtime_ns
+    res = run_sweep(sweep, out, workers=1, fmu_dir=FMUS)
+    assert (res.ran, res.skipped, res.failed) == (1, 1, 1)
+    assert good.stat().st_mtime_ns == stamp          # the done point was not run again
+    assert list(res.table["status"]) == ["converged", "not-converged"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_existing_cluster_by_address(tmp_path):
+    """A dask scheduler and a dask worker started as separate processes; cosim sweep
+    --scheduler runs on them (the FMUs shipped as bytes to the worker)."""
+    port = _free_port()
+    env = dict(os.environ)
+    procs = []
+    try:
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                                       "--host", "127.0.0.1", "--port", str(port),
+                                       "--dashboard-address", ":0", "--no-dashboard"],
+                                      env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        address = f"tcp://127.0.0.1:{port}"
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                                       "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+                                       "--local-directory", str(tmp_path / "worker")],
+                                      env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+        deadline = time.time() + 60
+        while True:
+            try:
+                with Client(address, timeout="5s") as c:
+                    if c.nthreads():
+                        break
+            except OSError:
+                pass
+            assert time.time() < deadline, "the dask scheduler/worker did not start"
+            time.sleep(0.5)
+        sweep = write_sweep(tmp_path, '[grid]\n"flight.speed" = [0.0]\n'
+                            '"configuration" = ["coupled", "rigid-hub"]\n', scenario=HOVER_RIGID)
+        proc = subprocess.run([sys.executable, "-m", "helicosim.cli", "sweep", str(sweep), "-o",
+                               str(tmp_path / "out"), "--scheduler", address, "--fmu-dir", str(FMUS)],
+                              capture_output=True, text=True, env=env, timeout=300)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        table = pd.read_parquet(tmp_path / "out" / "results.parquet")
+        assert list(table["status"]) == ["converged", "converged"]
+        worker_pids = {w.split(" pid ")[1] for w in table["worker"]}
+        assert str(os.getpid()) not in worker_pids and len(worker_pids) == 1
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@pytest.mark.parametrize("body, scenario, named", [
+    ('[grid]\n"flight.sped" = [1.0]\n', FORWARD_RIGID, "flight.sped: grid: unknown scenario key"),
+    ('[grid]\n"flight.speed" = []\n', FORWARD_RIGID, "flight.speed: grid: empty array"),
+    ('', FORWARD_RIGID, "grid: empty sweep"),
+    ('[grid]\n"flight.speed" = [10.0, "fast"]\n', FORWARD_RIGID,
+     "flight.speed: grid point 1 (flight.speed='fast')"),
+    ('[[cases]]\n"rotor.blades" = 2.5\n', FORWARD_RIGID, "rotor.blades: cases[0]"),
+    ('[grid]\n"flight.speed" = [1.0]\n', REPO / "scenarios" / "no-such.toml", "base scenario not found"),
+    ('[grid]\n"output.mcap" = ["a.mcap"]\n', FORWARD_RIGID, "output.mcap: grid: the sweep writes"),
+    ('[sweep]\nwarm_start = "yes"\n[grid]\n"flight.speed" = [1.0]\n', FORWARD_RIGID, "sweep.warm_start"),
+])
+def test_bad_sweep_files_exit_2_naming_key_and_case(tmp_path, capsys, body, scenario, named):
+    sweep = write_sweep(tmp_path, body, scenario)
+    with pytest.raises(InputError) as exc:
+        load_sweep(sweep)
+    assert str(sweep) in str(exc.value) and named in str(exc.value)
+    assert cli.main(["sweep", str(sweep), "-o", str(tmp_path / "out")]) == cli.EXIT_INPUT
+    assert not (tmp_path / "out").exists()     # nothing ran
+
+
+def test_toml_values_round_trip():
+    import tomllib
+    for v in (1, -2.5e-7, 54.7917, 0.1 + 0.2, True, "a \"b\" \\ c", [1.0, 2.0], {"x": 1}):
+        assert tomllib.loads(f"v = {toml_value(v)}")["v"] == v
