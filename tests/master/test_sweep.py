@@ -206,3 +206,34 @@ def test_toml_values_round_trip():
     import tomllib
     for v in (1, -2.5e-7, 54.7917, 0.1 + 0.2, True, "a \"b\" \\ c", [1.0, 2.0], {"x": 1}):
         assert tomllib.loads(f"v = {toml_value(v)}")["v"] == v
+
+
+@pytest.mark.slow   # 20-100 s (two sweeps of 4 points, one worker), depending on the machine's load
+def test_sigterm_stops_cleanly_and_keeps_finished_points(tmp_path):
+    """SIGTERM to `cosim sweep` once a point has finished: exit 130, the finished points are
+    in results.parquet, the others have no status; the same command again completes them."""
+    import signal
+    sweep = write_sweep(tmp_path, '[grid]\n"flight.speed" = [0.0, 5.0, 10.0, 15.0]\n', scenario=HOVER_RIGID)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "helicosim.cli", "sweep", str(sweep), "-o", str(out), "--workers", "1",
+           "--fmu-dir", str(FMUS)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.time() + 120
+        while not list((out / "points").glob("*/row.json")):
+            assert proc.poll() is None and time.time() < deadline, proc.communicate()[0]
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGTERM)
+        text = proc.communicate(timeout=120)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == cli.EXIT_INTERRUPTED, text
+    table = pd.read_parquet(out / "results.parquet")
+    finished = table["status"].notna()
+    assert 1 <= finished.sum() < 4 and (table["status"][finished] == "converged").all()
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    table2 = pd.read_parquet(out / "results.parquet")
+    assert list(table2["status"]) == ["converged"] * 4
+    assert "already done" in again.stdout

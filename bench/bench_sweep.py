@@ -1,0 +1,112 @@
+"""Benchmark of `cosim sweep` (helicosim.sweep.run_sweep): a 12-point speed x airframe sweep
+(6 speeds x 2 airframes) of the forward-flight scenario, rigid and elastic blades, on local
+clusters of 1 and 2 worker processes.
+
+    python bench/bench_sweep.py [--blades rigid|elastic|both] [--out DIR]
+
+Prints, per blade model:
+- plain: the 12 points run one after the other with helicosim.run in this process (no Dask);
+- sweep, 1 and 2 workers (warm start off, so each point's iteration path is the plain run's):
+  wall time, points per minute, the speed-up of 2 workers over 1, and the overhead per point
+  against the plain runs: end to end (cluster start, build check, shipping, results, plots)
+  and inside the worker (the point's own wall time against its plain run);
+- warm start (2 workers): the coupling iterations summed over the points, against cold.
+Timings on a shared machine are noisy; compare the ratios of one run.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "master"))
+
+import helicosim  # noqa: E402
+from helicosim import build  # noqa: E402
+from helicosim.sweep import load_sweep, run_sweep  # noqa: E402
+
+SPEEDS = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0]
+AIRFRAMES = [REPO / "fmus" / "fuselage" / "airframes" / f"{a}.toml" for a in ("as350-class", "shaft-only")]
+SCENARIO = {"rigid": REPO / "scenarios" / "forward-rigid.toml", "elastic": REPO / "scenarios" / "forward.toml"}
+
+
+def sweep_file(folder: Path, blades: str, warm: bool) -> Path:
+    path = folder / f"{blades}-{'warm' if warm else 'cold'}.toml"
+    path.write_text(f"scenario = {json.dumps(str(SCENARIO[blades]))}\n[grid]\n"
+                    f'"flight.speed" = {json.dumps(SPEEDS)}\n'
+                    f'"fuselage.airframe" = {json.dumps([str(a) for a in AIRFRAMES])}\n'
+                    f'[sweep]\nname = "bench-{blades}"\nwarm_start = {str(warm).lower()}\n')
+    return path
+
+
+def bench(blades: str, work: Path, fmus: Path) -> dict:
+    spec = load_sweep(sweep_file(work, blades, False))
+    n = len(spec.points)
+    plain = {}
+    t0 = time.perf_counter()
+    for p in spec.points:
+        t = time.perf_counter()
+        r = helicosim.run(SCENARIO[blades], p.overrides, mcap=work / f"plain-{p.id}.mcap", fmu_dir=fmus)
+        plain[p.id] = (time.perf_counter() - t, r.iterations, r.converged)
+    t_plain = time.perf_counter() - t0
+    out = {"points": n, "plain": t_plain}
+    for workers in (1, 2):
+        d = work / f"{blades}-cold-{workers}"
+        t = time.perf_counter()
+        res = run_sweep(spec, d, workers=workers, fmu_dir=fmus)
+        out[f"sweep{workers}"] = time.perf_counter() - t
+        tab = res.table
+        out[f"inner{workers}"] = sum(tab["wall_time"]) / sum(v[0] for v in plain.values()) - 1.0
+        out[f"failed{workers}"] = res.failed
+        same = all(int(row["iterations"]) == plain[row["id"]][1] for _, row in tab.iterrows())
+        out[f"same_iterations{workers}"] = same
+        out["cold_iterations"] = int(tab["iterations"].sum())
+    warm = run_sweep(load_sweep(sweep_file(work, blades, True)), work / f"{blades}-warm-2", workers=2,
+                     fmu_dir=fmus)
+    out["warm_iterations"] = int(warm.table["iterations"].sum())
+    out["warm_failed"] = warm.failed
+    out["sweep_warm2"] = warm.wall_time
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--blades", choices=("rigid", "elastic", "both"), default="both")
+    ap.add_argument("--out", help="work folder (default: a temporary one, removed)")
+    args = ap.parse_args()
+    work = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_sweep_"))
+    work.mkdir(parents=True, exist_ok=True)
+    fmus = work / "fmus"
+    build.build_rotor(fmus)
+    for a in AIRFRAMES:
+        build.build_fuselage(a, fmus)
+    try:
+        for blades in (("rigid", "elastic") if args.blades == "both" else (args.blades,)):
+            r = bench(blades, work, fmus)
+            n = r["points"]
+            print(f"\n{blades} blades, {n} points (6 speeds x 2 airframes), forward flight")
+            print(f"  plain helicosim.run loop      {r['plain']:7.1f} s  {60 * n / r['plain']:6.1f} points/min")
+            for w in (1, 2):
+                t = r[f"sweep{w}"]
+                print(f"  sweep, {w} worker{'s' if w > 1 else ' '}              {t:7.1f} s  {60 * n / t:6.1f} points/min  "
+                      f"point wall time in the worker {100 * r[f'inner{w}']:+.1f} % over plain; "
+                      f"iterations as plain: {r[f'same_iterations{w}']}; failed {r[f'failed{w}']}")
+            print(f"  overhead per point, 1 worker, end to end (cluster start, shipping, results, plots): "
+                  f"{100 * (r['sweep1'] - r['plain']) / r['plain']:+.1f} % "
+                  f"({(r['sweep1'] - r['plain']) / n:.2f} s a point)")
+            print(f"  speed-up 2 workers / 1 worker {r['sweep1'] / r['sweep2']:.2f}")
+            print(f"  warm start (2 workers): {r['warm_iterations']} coupling iterations against "
+                  f"{r['cold_iterations']} cold ({100 * (1 - r['warm_iterations'] / r['cold_iterations']):.0f} % fewer), "
+                  f"{r['sweep_warm2']:.1f} s; failed {r['warm_failed']}")
+    finally:
+        if not args.out:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
