@@ -237,3 +237,21 @@ def test_sigterm_stops_cleanly_and_keeps_finished_points(tmp_path):
     table2 = pd.read_parquet(out / "results.parquet")
     assert list(table2["status"]) == ["converged"] * 4
     assert "already done" in again.stdout
+
+
+def test_row_builder_takes_stations_and_trim_when_present():
+    """N_b/rev amplitude = hypot(cos_Nb, sin_Nb) of the summary's Fourier series (checked
+    against hand values); station and trim columns appear only when the summary has them."""
+    series = {"mean": 1.0, "cos": [0.0, 0.0, 3.0, 0.0], "sin": [9.0, 0.0, 4.0, 0.0]}
+    base = {"converged": True, "iterations": 5, "residual": 1e-7, "thrust": 2.0e4, "mu": 0.2,
+            "hub_loads": {"Fz": series}}
+    from helicosim.sweep import row_from_summary
+    row = row_from_summary(base, 3)
+    assert row["hub.Fz.mean"] == 1.0 and row["hub.Fz.nbrev"] == 5.0
+    assert not any(k.startswith(("stations.", "trim.")) for k in row)
+    nested = dict(base, stations={"pilot": {"ax": series, "az": series}}, trim={"theta0": 0.12})
+    row = row_from_summary(nested, 3)
+    assert row["stations.pilot.ax.nbrev"] == 5.0 and row["stations.pilot.az.nbrev"] == 5.0
+    assert row["trim.theta0"] == 0.12
+    flat = dict(base, **{"stations.pilot.ay": series})
+    assert row_from_summary(flat, 3)["stations.pilot.ay.nbrev"] == 5.0
