@@ -656,6 +656,8 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
         numeric = False
     groups = [(None, ok)] if g_key is None else [(v, ok[ok[g_key] == v]) for v in dict.fromkeys(ok[g_key])]
     blades = spec.points[0].scenario["rotor.blades"]
+    unit = getattr(KEYS.get(x_key), "unit", "")
+    x_label = f"{x_key} [{unit}]" if unit else x_key
     folder.mkdir(parents=True, exist_ok=True)
     written = []
 
@@ -669,7 +671,7 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
                 x = sub[x_key].astype(float) if numeric else np.arange(len(sub))
                 ax.plot(x, sub[col].astype(float), "o-", label=_label(gv) if gv is not None else None)
             ax.set_title(title)
-            ax.set_xlabel(x_key)
+            ax.set_xlabel(x_label)
             ax.set_ylabel(yl)
             ax.grid(True, alpha=0.3)
         for ax in list(axes.flat)[len(columns):]:
