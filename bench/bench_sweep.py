@@ -11,9 +11,17 @@ Prints, per blade model:
   against the plain runs: end to end (cluster start, build check, shipping, results, plots)
   and inside the worker (the point's own wall time against its plain run);
 - warm start (2 workers): the coupling iterations summed over the points, against cold.
-Timings on a shared machine are noisy; compare the ratios of one run.
+Timings on a shared machine are noisy; compare the ratios of one run. The plain runs use one
+BLAS/OpenMP thread, as Dask's workers do (distributed.nanny.pre-spawn-environ), so that the
+overhead compares like with like (a multi-threaded BLAS on a loaded 2-core machine made the plain
+loop twice as slow as the same runs in a worker).
 """
 from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"     # before numpy is imported
 
 import argparse
 import json

@@ -231,6 +231,9 @@ def cmd_sweep(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers", None, f"must be >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise InputError("--workers", None, "applies to the local cluster; an existing cluster "
+                         "(--scheduler) has the workers it was started with")
     spec = load_sweep(args.sweep)          # every point validated before anything is built
     stop = {"requested": False}
 

@@ -437,6 +437,8 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     "path" (workers read the client's FMU files), "bytes" (the FMU bytes go to each
     worker once), "auto" (paths on a local cluster, bytes on an existing one).
     Raises InputError for a bad sweep file before anything is built."""
+    import numpy as np
+
     from . import build
     from .fmu import sha256_file
 
@@ -515,10 +517,29 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                 if not spec.warm_start or p.previous is None:
                     submit(p, None, None)
                     return
-                j = _read_junction(points_dir / p.previous) if p.previous in done else None
-                prev_row = done.get(p.previous)
-                ok = prev_row is not None and prev_row.get("status") == "converged" and j is not None
-                submit(p, j if ok else None, p.previous if ok else None)
+                j = _converged_junction(p.previous)
+                if j is None:          # the predecessor failed: a cold start
+                    submit(p, None, None)
+                    return
+                q = by_id[p.previous]
+                j2 = _converged_junction(q.previous) if q.previous else None
+                if j2 is not None:     # two predecessors: extrapolate linearly in the first key
+                    try:
+                        x = [float(by_id[i].scenario[spec.keys[0]]) for i in (p.id, q.id, q.previous)]
+                    except (TypeError, ValueError):
+                        x = [0.0, 0.0, 0.0]     # not numbers: no extrapolation
+                    if x[1] != x[2]:
+                        a = (x[0] - x[1]) / (x[1] - x[2])
+                        j = (np.asarray(j) + a * (np.asarray(j) - np.asarray(j2))).tolist()
+                        submit(p, j, f"{p.previous}+{q.previous}")
+                        return
+                submit(p, j, p.previous)
+
+            def _converged_junction(pid):
+                r = done.get(pid)
+                if r is None or r.get("status") != "converged":
+                    return None
+                return _read_junction(points_dir / pid)
 
             for p in todo:
                 if ready(p):
@@ -559,7 +580,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                 n_done = ran
                 elapsed = time.perf_counter() - t_run
                 remaining = len(todo) - n_done
-                eta = elapsed / n_done * remaining / 1.0 if n_done else None
+                eta = elapsed / n_done * remaining if n_done else None
                 emit("update", {"done": n_done + skipped, "failed": failed,
                                 "running": min(len(futures), nthreads), "total": len(spec.points),
                                 "eta": eta})

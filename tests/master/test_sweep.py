@@ -89,27 +89,29 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
 
 
 def test_warm_start_chains_and_agreement(tmp_path):
-    """Warm start: the second speed of each airframe starts from the first's junction motion;
-    the converged answers agree with the cold ones to the coupling tolerance (1e-6 on the
-    junction motion: 1e-4 relative on the hub loads leaves a factor 40 over the measured
-    2.5e-6)."""
-    cold = write_sweep(tmp_path, '[grid]\n"flight.speed" = [54.79, 40.0]\n')
+    """Warm start along speed: 40 m/s cold, 47 m/s from 40's junction motion, 54.79 m/s from
+    the linear extrapolation of 40 and 47; the converged answers agree with the cold ones to
+    the coupling tolerance (1e-6 on the junction motion: 1e-4 relative on the hub loads
+    leaves a factor 40 over the measured 2.5e-6)."""
+    cold = write_sweep(tmp_path, '[grid]\n"flight.speed" = [54.79, 40.0, 47.0]\n')
     spec = load_sweep(cold)
     assert all(p.previous is None for p in spec.points)
     warm_path = tmp_path / "warm.toml"
     warm_path.write_text(cold.read_text() + "[sweep]\nwarm_start = true\n")
     warm = load_sweep(warm_path)
+    p54, p40, p47 = warm.points
     # the chain runs along increasing speed, whatever the order in the file
-    assert warm.points[1].previous is None and warm.points[0].previous == warm.points[1].id
+    assert (p40.previous, p47.previous, p54.previous) == (None, p40.id, p47.id)
     a = run_sweep(cold, tmp_path / "cold", workers=1, fmu_dir=FMUS)
     b = run_sweep(warm, tmp_path / "warm", workers=1, fmu_dir=FMUS)
     assert a.success and b.success
-    assert list(b.table["warm_start_from"]) == [warm.points[1].id, ""]
-    assert b.table["iterations"][0] < a.table["iterations"][0]
+    assert list(b.table["warm_start_from"]) == [f"{p47.id}+{p40.id}", "", p40.id]
     assert b.table["iterations"][1] == a.table["iterations"][1]      # the cold start of the chain
-    for c in ("Fz", "Mx", "My"):
-        ref = a.table[f"hub.{c}.nbrev"][0]
-        assert b.table[f"hub.{c}.nbrev"][0] == pytest.approx(ref, rel=1e-4)
+    for i in (0, 2):
+        assert b.table["iterations"][i] < a.table["iterations"][i]
+        for c in ("Fz", "Mx", "My"):
+            ref = a.table[f"hub.{c}.nbrev"][i]
+            assert b.table[f"hub.{c}.nbrev"][i] == pytest.approx(ref, rel=1e-4)
 
 
 def test_failed_point_exits_3_and_resume_redoes_only_it(tmp_path):
