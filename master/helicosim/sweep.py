@@ -422,9 +422,28 @@ def _start_client(scheduler: str | None, workers: int | None):
     from distributed import Client, LocalCluster
     if scheduler:
         return Client(scheduler, timeout="20s"), None
+    import signal
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    # the worker processes ignore SIGINT (inherited; Python keeps an ignored SIGINT): a Ctrl-C
+    # in the terminal reaches the whole process group, and only the client should act on it
+    # (it stops the running points through the stop event, so their MCAP logs are marked)
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:      # not the main thread
+        old = None
+    env = dict(os.environ)
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
+        # the nannies set the workers' environment (distributed.nanny.pre-spawn-environ: one
+        # BLAS/OpenMP thread, ...) in this process's os.environ too; undo it, so that a library
+        # loaded later in this process (scipy's OpenBLAS reads OPENBLAS_NUM_THREADS when it is
+        # loaded) is not changed by having run a sweep
+        os.environ.clear()
+        os.environ.update(env)
     return Client(cluster), cluster
 
 

@@ -47,11 +47,36 @@ FOUR_POINTS = f"""
 """
 
 
+DIRECT = """
+import json, sys
+import numpy as np
+import helicosim
+out = []
+for i, overrides in enumerate(json.loads(sys.argv[1])):
+    r = helicosim.run(sys.argv[2], overrides, mcap=f"{sys.argv[3]}/direct-{i}.mcap", fmu_dir=sys.argv[4])
+    blades = r.scenario["rotor.blades"]
+    row = {"converged": r.converged, "iterations": r.iterations, "residual": r.residual,
+           "thrust": r.scalars["rotor.thrust"], "mu": r.scalars["rotor.mu"]}
+    for j, c in enumerate(("Fx", "Fy", "Fz", "Mx", "My", "Mz")):
+        h = r.hub_loads[j]
+        n = (len(h) - 1) // 2
+        row[f"hub.{c}.mean"] = float(h[0])
+        row[f"hub.{c}.nbrev"] = float(np.hypot(h[blades], h[n + blades]))
+    row["junction"] = np.asarray(r.junction).tolist()
+    out.append(row)
+print(json.dumps(out))
+"""
+# the environment of a Dask worker (distributed.nanny.pre-spawn-environ): one BLAS thread. The
+# rotor's numbers move by about 3e-8 with the BLAS thread count (measured: the regression pins,
+# written with a multi-threaded OpenBLAS, differ by 3.0e-8 of their scale with one thread)
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     """4 points (2 speeds x 2 airframes) on a local cluster of 2 processes; warm starts off,
-    so each point's iteration path is the direct run's: the numbers must agree to 1e-12
-    (the workers run with one BLAS thread, the test process may not: the last bits may
-    differ, so bitwise equality is not required)."""
+    so each point's run is the direct run's: every number of every row equals
+    helicosim.run of the same point in a fresh process with the workers' one BLAS thread
+    (bitwise; the assertion allows 1e-12 of the number)."""
     sweep = write_sweep(tmp_path, FOUR_POINTS + '[sweep]\nname = "four"\n')
     res = run_sweep(sweep, tmp_path / "out", workers=2, fmu_dir=FMUS)
     assert res.success and res.ran == 4 and res.skipped == 0
@@ -59,33 +84,31 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     assert len(table) == 4 and list(table["status"]) == ["converged"] * 4
     assert pd.read_csv(res.csv).shape[0] == 4
     assert (tmp_path / "out" / "plots" / "hub_loads.png").is_file()
-    assert table["worker"].nunique() >= 1
-    for p, (_, row) in zip(res.spec.points, table.iterrows()):
+    proc = subprocess.run([sys.executable, "-c", DIRECT, json.dumps([p.overrides for p in res.spec.points]),
+                           str(FORWARD_RIGID), str(tmp_path), str(FMUS)],
+                          capture_output=True, text=True, env=dict(os.environ, **ONE_THREAD), timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    direct = json.loads(proc.stdout.strip().splitlines()[-1])
+    bitwise = True
+    for p, (_, row), expect in zip(res.spec.points, table.iterrows(), direct):
         assert row["id"] == p.id and (tmp_path / "out" / "points" / p.id / "run.mcap").is_file()
-        direct = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / f"direct-{p.id}.mcap",
-                               fmu_dir=FMUS)
-        assert direct.converged
-        summary = json.loads((tmp_path / "out" / "points" / p.id / "summary.json").read_text())
-        blades = direct.scenario["rotor.blades"]
-        expect = {"iterations": direct.iterations, "residual": direct.residual,
-                  "thrust": direct.scalars["rotor.thrust"], "mu": direct.scalars["rotor.mu"]}
-        for i, c in enumerate(("Fx", "Fy", "Fz", "Mx", "My", "Mz")):
-            h = direct.hub_loads[i]
-            n = (len(h) - 1) // 2
-            expect[f"hub.{c}.mean"] = h[0]
-            expect[f"hub.{c}.nbrev"] = np.hypot(h[blades], h[n + blades])
+        assert expect["converged"]
         for col in NUMBERS:
             assert row[col] == pytest.approx(expect[col], rel=1e-12, abs=1e-12 * max(1.0, abs(expect[col]))), col
+            bitwise &= bool(row[col] == expect[col])
+        summary = json.loads((tmp_path / "out" / "points" / p.id / "summary.json").read_text())
         assert summary["hub_loads"]["Fz"]["mean"] == row["hub.Fz.mean"]
+    print("rows bitwise equal to the direct runs:", bitwise)
     # the warm-start hook: started at its own converged junction motion (a fixed point to the
     # coupling tolerance), a point converges in a fraction of the cold iterations (not in one:
     # the coupled map amplifies the 1e-6 error of the start by its large eigenvalues, the
     # added-mass instability of docs/coupling.md) to the same answer
+    cold = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / "cold.mcap", fmu_dir=FMUS)
     again = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / "again.mcap", fmu_dir=FMUS,
-                          junction0=direct.junction)
-    assert again.converged and again.iterations <= direct.iterations // 3
-    assert np.allclose(again.hub_loads, direct.hub_loads, rtol=0,
-                       atol=1e-4 * np.abs(direct.hub_loads).max())
+                          junction0=np.array(expect["junction"]))
+    assert again.converged and again.iterations <= cold.iterations // 3
+    assert np.allclose(again.hub_loads, cold.hub_loads, rtol=0,
+                       atol=1e-4 * np.abs(cold.hub_loads).max())
 
 
 def test_warm_start_chains_and_agreement(tmp_path):
@@ -211,21 +234,27 @@ def test_toml_values_round_trip():
 
 
 @pytest.mark.slow   # 20-100 s (two sweeps of 4 points, one worker), depending on the machine's load
-def test_sigterm_stops_cleanly_and_keeps_finished_points(tmp_path):
-    """SIGTERM to `cosim sweep` once a point has finished: exit 130, the finished points are
-    in results.parquet, the others have no status; the same command again completes them."""
+@pytest.mark.parametrize("how", ["SIGTERM to the command", "SIGINT to its process group (Ctrl-C)"])
+def test_signal_stops_cleanly_and_keeps_finished_points(tmp_path, how):
+    """SIGTERM to `cosim sweep`, or Ctrl-C (SIGINT to the whole process group, the workers
+    included), once a point has finished: exit 130, the finished points are in
+    results.parquet, the others have no status; the same command again completes them."""
     import signal
     sweep = write_sweep(tmp_path, '[grid]\n"flight.speed" = [0.0, 5.0, 10.0, 15.0]\n', scenario=HOVER_RIGID)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "helicosim.cli", "sweep", str(sweep), "-o", str(out), "--workers", "1",
            "--fmu-dir", str(FMUS)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
     try:
         deadline = time.time() + 120
         while not list((out / "points").glob("*/row.json")):
             assert proc.poll() is None and time.time() < deadline, proc.communicate()[0]
             time.sleep(0.2)
-        proc.send_signal(signal.SIGTERM)
+        if how.startswith("SIGTERM"):
+            proc.send_signal(signal.SIGTERM)
+        else:
+            os.killpg(proc.pid, signal.SIGINT)
         text = proc.communicate(timeout=120)[0]
     finally:
         if proc.poll() is None:
