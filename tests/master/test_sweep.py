@@ -233,7 +233,8 @@ def test_toml_values_round_trip():
         assert tomllib.loads(f"v = {toml_value(v)}")["v"] == v
 
 
-@pytest.mark.slow   # 20-100 s (two sweeps of 4 points, one worker), depending on the machine's load
+# about 7 s each (two sweeps of 4 rigid points on one worker); 100 s measured on a 2-core
+# machine with a load average of 10
 @pytest.mark.parametrize("how", ["SIGTERM to the command", "SIGINT to its process group (Ctrl-C)"])
 def test_signal_stops_cleanly_and_keeps_finished_points(tmp_path, how):
     """SIGTERM to `cosim sweep`, or Ctrl-C (SIGINT to the whole process group, the workers
