@@ -580,6 +580,17 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                         out_ = fut.result()
                         row = out_["row"]
                     except Exception as exc:     # the worker died, or the task could not run
+                        row = _read_row(points_dir / p.id)
+                        if row is not None and row.get("status") == "converged":
+                            # the worker finished and wrote the point, then died before the
+                            # result reached the client (todo points had no converged row)
+                            done[pid] = row
+                            ran += 1
+                            emit("point", {"row": row})
+                            for q in todo:
+                                if q.id in waiting and q.previous == pid:
+                                    release(q)
+                            continue
                         row = _base_row(spec, p, None)
                         row.update(status="failed", converged=False,
                                    message=f"worker failed: {exc.__class__.__name__}: {exc}"[:2000],
