@@ -287,3 +287,46 @@ def test_row_builder_takes_stations_and_trim_when_present():
     assert row["trim.theta0"] == 0.12
     flat = dict(base, **{"stations.pilot.ay": series})
     assert row_from_summary(flat, 3)["stations.pilot.ay.nbrev"] == 5.0
+
+
+def test_a_dead_worker_is_a_failed_point_and_the_sweep_goes_on(tmp_path):
+    """The worker process running the first point is killed (SIGKILL). With Dask's retries
+    off (allowed-failures = 0) the point is recorded as failed with the worker's death as its
+    message (so is a point queued on the same worker: Dask counts it as a suspect too) and the
+    sweep still ends normally with its table; run again (default retries), it redoes them."""
+    import signal
+    import threading
+
+    import dask
+    import distributed  # noqa: F401  (its config defaults exist before the override is set)
+    import psutil
+    sweep = write_sweep(tmp_path, '[grid]\n"flight.speed" = [40.0, 54.79]\n')
+    out = tmp_path / "out"
+    result = {}
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        t = threading.Thread(target=lambda: result.update(
+            res=run_sweep(sweep, out, workers=1, fmu_dir=FMUS)))
+        t.start()
+        deadline = time.time() + 120
+        killed = None
+        while killed is None and time.time() < deadline and t.is_alive():
+            running = [d for d in (out / "points").glob("*") if (d / "run.mcap").is_file()
+                       and not (d / "row.json").is_file()] if (out / "points").is_dir() else []
+            if running:
+                workers = [c for c in psutil.Process().children(recursive=True)
+                           if "spawn_main" in " ".join(c.cmdline())]
+                assert len(workers) == 1
+                os.kill(workers[0].pid, signal.SIGKILL)
+                killed = running[0].name
+            time.sleep(0.05)
+        t.join(timeout=300)
+    assert killed is not None and "res" in result
+    table = result["res"].table.set_index("id")
+    assert table.loc[killed, "status"] == "failed"
+    assert "worker failed" in table.loc[killed, "message"]
+    for _, row in table.iterrows():
+        assert row["status"] == "converged" or "worker failed" in row["message"]
+    assert result["res"].failed >= 1
+    again = run_sweep(sweep, out, workers=1, fmu_dir=FMUS)
+    assert again.success and list(again.table["status"]) == ["converged"] * 2
+    assert again.ran == result["res"].failed
