@@ -198,3 +198,85 @@ def test_transient_march_stays_on_the_periodic_orbit():
                 err = max(err, max(abs(out[o][0] - ref[o][j]) / np.ptp(ref[o]) for o in obs))
         errs.append(err)
     assert errs[1] < 0.02 and errs[0] / errs[1] > 3.0, errs
+
+
+# -- the linear-solver chain (issue 12) --------------------------------------------------------
+# The hingeless rotor of scenarios/hingeless-forward.toml (clamped at the axis, first flap
+# 1.12/rev, stiff lag) at mu = 0.3, theta0 = 8 deg: the azimuth-averaged preconditioner does not
+# reach the Krylov tolerance there, so the chain must go on to its direct stage. Coarse (2
+# elements, 24 steps) with the size limits lowered so that the large-system chain is used.
+HINGELESS_SMALL = {"rotor.blade.elements": 2, "solver.steps_per_rev": 24}
+
+
+def test_fallback_chain_ends_in_the_direct_solve_and_agrees_with_dense_lu(monkeypatch):
+    import helicosim_rotor.rotor as rotor_module
+    p = scenario_params("hingeless-forward", **HINGELESS_SMALL)
+    monkeypatch.setattr(linear_solvers, "DIRECT_LIMIT", 0)
+    monkeypatch.setattr(linear_solvers, "DENSE_LIMIT", 0)
+    chained = RotorModel(p).solve_periodic()
+    assert chained.success, chained.message
+    assert chained.linear_path[-1] == linear_solvers.CHAIN_SPARSE[-1] == "sparse-lu"
+    # the fallback was needed: an earlier stage was tried and did not reach the tolerance
+    assert any(stage != "sparse-lu" and not ok for stage, _, ok in chained.linear_log)
+    # an independent linear solver: the dense LU of every blade system, directly
+    monkeypatch.setattr(rotor_module, "solve_periodic",
+                        lambda *a, **k: periodic.solve_periodic(*a, linear_solver="dense", **k))
+    dense = RotorModel(p).solve_periodic()
+    assert dense.success and dense.linear_path == ("dense",)
+    agree(chained, dense)
+
+
+def test_sparse_factor_inverts_the_collocation_jacobian():
+    # The sparse LU (DOF-major, hinge-like DOFs ordered last) is an exact solve of the
+    # collocation Jacobian, also for an arrow pattern (DOF 0 coupled to all), and survives
+    # pickling (FMU state) with the same answers.
+    import pickle
+    rng = np.random.default_rng(2)
+    nt, n = 10, 9
+    pb = periodic.PeriodicProblem(1, nt, n, 40.0, None, None, 1.0)
+    band = np.abs(np.subtract.outer(np.arange(n), np.arange(n))) <= 2
+    band[0, :] = band[:, 0] = True
+    A, B, C = (rng.standard_normal((nt, n, n)) * band + 5 * np.eye(n) for _ in range(3))
+    J = pb.blade_jacobian(A, B, C)
+    v = rng.standard_normal(nt * n)
+    f = linear_solvers.sparse_factor(pb, A, B, C)
+    assert np.max(np.abs(f(J @ v) - v)) < 1e-10 * np.max(np.abs(v))
+    g = pickle.loads(pickle.dumps(f))
+    assert np.array_equal(g(J @ v), f(J @ v))
+
+
+def test_linear_solver_failure_is_one_line_with_the_traceback_apart(monkeypatch):
+    # A singular blade system (zero Jacobian): every stage of the chain fails; the Newton solve
+    # returns unsuccessfully with a one-line message naming the stages and the residual, and
+    # the traceback only in `debug`.
+    monkeypatch.setattr(linear_solvers, "DIRECT_LIMIT", 0)
+    monkeypatch.setattr(linear_solvers, "DENSE_LIMIT", 0)
+    nt, n = 8, 3
+
+    def residual(q, qd, qdd, lam):
+        return np.ones_like(q) + 0 * q, np.zeros(q.shape[:2])
+
+    pb = periodic.PeriodicProblem(1, nt, n, 40.0, residual, None, 1.0)
+    res = periodic.solve_periodic(pb, np.zeros((1, nt, n)), 0.0)
+    assert not res.success
+    assert "\n" not in res.message and "Traceback" not in res.message
+    assert "scaled residual 1.000e+00" in res.message
+    for stage in linear_solvers.CHAIN_SPARSE:
+        assert stage in res.message
+    assert "Traceback" in res.debug
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("elements", [8, 16])
+def test_hingeless_rotor_issue_case_agrees_with_dense_lu(monkeypatch, elements):
+    # The issue's case itself (8 and 16 elements, 64 steps/rev): the chain converges, and to
+    # the dense-LU answer.
+    import helicosim_rotor.rotor as rotor_module
+    p = scenario_params("hingeless-forward", rotor__blade__elements=elements)
+    chained = RotorModel(p).solve_periodic()
+    assert chained.success, chained.message
+    monkeypatch.setattr(rotor_module, "solve_periodic",
+                        lambda *a, **k: periodic.solve_periodic(*a, linear_solver="dense", **k))
+    dense = RotorModel(p).solve_periodic()
+    assert dense.success
+    agree(chained, dense)

@@ -7,12 +7,17 @@ A = dR/dq, B = dR/dq', C = dR/dq'' at the n_t instants (PeriodicProblem.blade_ja
 blade_operator). Here are the ways of solving with it and the choice among them:
 
 - DenseLU: dense LU of the whole blade system (n_t ndof squared), direct;
+- SparseLU: sparse LU of the whole blade system in DOF-major order (the finite elements
+  couple only neighbouring DOFs), direct, for systems too large for the dense LU;
 - AveragedPreconditioner: the azimuth-averaged operator, block diagonal per harmonic
   (cheap; enough in hover);
 - BandedPreconditioner: the cyclic-banded harmonic-balance operator, the coefficients'
-  azimuthal variation kept to BANDWIDTH per rev (forward flight);
-- blade_solver: dense LU for small systems, else GMRES on the exact matrix-free operator
-  with those preconditioners.
+  azimuthal variation kept to `bandwidth` per rev (forward flight);
+- blade_solver: dense LU for small systems, else a chain of stages (issue 12): GMRES on the
+  exact matrix-free operator with the preconditioners above, ending in a direct solve
+  (dense LU up to DENSE_LIMIT unknowns, sparse LU beyond), so that a nonsingular blade
+  system is always solved. Which stages delivered the corrections is logged in the
+  problem (PeriodicResult.linear_path / linear_log).
 
 All preconditioner objects are picklable and immutable once built (they are kept across
 Newton iterations and periodic solves, and in the FMU state).
@@ -144,72 +149,215 @@ def dense_factor(problem, A, B, C):
                                           check_finite=False))
 
 
+class SparseLU:
+    """r -> J^{-1} r by SuperLU of the exact collocation Jacobian in DOF-major order (index
+    i n_t + t): the blade's finite elements couple a DOF only to its neighbours (a bandwidth
+    of ~14 DOFs), so the fill stays within a band of ~15 n_t and the factorization costs
+    O(n_t^3 ndof) instead of the dense O(n_t^3 ndof^3); hinge DOFs, which couple to all
+    others, are ordered last (sparse_factor). Picklable: the factors are rebuilt
+    from the kept matrix on unpickling (the same factors, SuperLU being deterministic)."""
+
+    def __init__(self, matrix, perm):
+        self.matrix, self.perm = matrix, perm     # CSC (DOF-major); perm: (t, i) index -> DOF-major index
+        self._factor()
+
+    def _factor(self):
+        import scipy.sparse.linalg as spla
+        self._lu = spla.splu(self.matrix, permc_spec="COLAMD")
+
+    def __getstate__(self):
+        return {"matrix": self.matrix, "perm": self.perm}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._factor()
+
+    def __call__(self, r):
+        r = np.asarray(r, dtype=float)
+        y = np.empty_like(r)
+        y[self.perm] = r
+        return self._lu.solve(y)[self.perm]
+
+
+def sparse_factor(problem, A, B, C):
+    """SparseLU of one blade's collocation Jacobian
+    J[(t, i), (u, j)] = A_t[i, j] delta_tu + B_t[i, j] D1[t, u] + C_t[i, j] D2[t, u],
+    assembled directly in compressed-column form, DOF-major: every DOF pair (i, j) coupled
+    in A, B or C gives an n_t x n_t block (dense in time: the spectral derivatives)."""
+    import scipy.sparse as sp
+    nt, n = problem.nt, problem.ndof
+    pattern = (np.any(A != 0, axis=0) | np.any(B != 0, axis=0) | np.any(C != 0, axis=0))
+    # DOFs coupled to (nearly) all others, the hinges', go last: fill-free there (an arrow
+    # pattern); first, they would fill the whole band (measured 8 s against 1.8 s, 64 steps)
+    degree = (pattern | pattern.T).sum(axis=1)
+    dense = degree > 2 * np.median(degree)
+    order = np.r_[np.nonzero(~dense)[0], np.nonzero(dense)[0]]
+    pattern = pattern[np.ix_(order, order)]
+    A, B, C = (X[:, order][:, :, order] for X in (A, B, C))
+    jj, ii = np.nonzero(pattern.T)                 # pairs sorted by column DOF j, then row DOF i
+    # values (pair, t, u)
+    vals = B[:, ii, jj].T[:, :, None] * problem.D1[None] + C[:, ii, jj].T[:, :, None] * problem.D2[None]
+    t = np.arange(nt)
+    vals[:, t, t] += A[:, ii, jj].T
+    counts = np.bincount(jj, minlength=n)          # coupled row DOFs per column DOF
+    starts = np.r_[0, np.cumsum(counts)]
+    data, indices = [], []
+    for j in range(n):
+        s, e = starts[j], starts[j + 1]
+        # column (j, u): rows (i, t) for i in the pairs of j, t = 0..nt-1
+        data.append(np.transpose(vals[s:e], (2, 0, 1)).reshape(-1))
+        rows = (ii[s:e, None] * nt + t[None, :]).reshape(-1)
+        indices.append(np.tile(rows, nt))
+    indptr = np.r_[0, np.cumsum(np.repeat(counts * nt, nt))]
+    M = sp.csc_matrix((np.concatenate(data), np.concatenate(indices), indptr), shape=(nt * n, nt * n))
+    pos = np.empty(n, dtype=int)
+    pos[order] = np.arange(n)
+    perm = (pos[None, :] * nt + t[:, None]).reshape(-1)   # (t, i) -> pos(i) nt + t
+    return SparseLU(M, perm)
+
+
+class LinearSolveError(RuntimeError):
+    """No stage of the linear-solver chain solved the blade system; the message is one line
+    with each stage's diagnosis."""
+
+
+# The linear-solver chain, tried in order (issue 12): each stage is a GMRES preconditioner
+# on the exact matrix-free operator, except the last, a direct solve of the whole blade
+# system (it cannot fail to converge on a nonsingular system). The stage that worked is
+# tried first for the next right-hand side, and its preconditioner is kept (per blade)
+# across Newton iterations and periodic solves while GMRES stays fast with it.
+#   name: (build, GMRES restart, restart cycles)
+STAGES = {
+    "averaged": (averaged_preconditioner, 40, 1),
+    "dense-lu": (dense_factor, 60, 2),
+    "banded-3": (lambda pb, A, B, C: banded_preconditioner(pb, A, B, C, 3), 100, 1),
+    "banded-6": (lambda pb, A, B, C: banded_preconditioner(pb, A, B, C, 6), 100, 1),
+    "sparse-lu": (sparse_factor, 40, 1),
+}
+# systems up to DENSE_LIMIT: the dense LU (fast there, and exact) as the direct stage, else the
+# sparse LU. Measured (bench/bench_envelope.py, single-threaded CPU s): the sparse LU right
+# after the averaged operator is as fast as the 3/rev band before it at 8 elements (hingeless
+# mu 0.3: 9.3 against 10.5 s; soft in-plane forward flight, 64 steps: 11.5 against 10.7 s),
+# and much faster beyond (its cost grows linearly with the elements, the band's with their
+# square: 16 elements took 208 s before); the bands stay available (--chain)
+CHAIN_DENSE = ("averaged", "dense-lu")
+CHAIN_SPARSE = ("averaged", "sparse-lu")
+DIRECT_STAGES = ("dense-lu", "sparse-lu")
+# iterative refinement steps of a direct stage that misses the tolerance (round-off)
+REFINEMENT_STEPS = 3
+
+
+class _TooSlow(Exception):
+    pass
+
+
+def chain_for(size: int) -> tuple:
+    return CHAIN_DENSE if size <= DENSE_LIMIT else CHAIN_SPARSE
+
+
 def blade_solver(problem, A, B, C, method: str = "auto", key=None):
     """A function (rhs, rtol) -> J^{-1} rhs for one blade of `problem` (periodic.PeriodicProblem).
 
     Small systems (n_t ndof <= DIRECT_LIMIT, e.g. rigid blades, or method "dense") are
-    solved directly by dense LU. Larger ones use GMRES on the exact (matrix-free)
-    operator with one of three preconditioners: the azimuth-averaged operator (cheap,
-    enough in hover), tried briefly first; then the dense LU of the whole blade system
-    when n_t ndof <= DENSE_LIMIT, else the cyclic-banded harmonic-balance operator
-    (forward flight). The one that worked is tried first next time (problem.preferred_path).
-    A preconditioner built from an earlier linearization of the same blade (`key`, kept in
+    solved directly by dense LU ("dense"). Larger ones go down the chain (chain_for): GMRES
+    on the exact (matrix-free) operator with the azimuth-averaged operator (cheap, enough
+    in hover), then a harmonic-balance band (forward flight) for large systems, and a
+    direct stage last: the dense LU for n_t ndof <= DENSE_LIMIT, else the sparse LU. The
+    stage that worked is tried first next time (problem.preferred_path). A preconditioner
+    built from an earlier linearization of the same blade (`key`, kept in
     `problem.preconditioners` across Newton iterations and across periodic solves when the
-    caller shares the dict) is reused while GMRES stays fast with it: the operator is
-    always the current one, so staleness costs only Krylov iterations. If no
-    preconditioner reaches the tolerance the step fails loudly.
+    caller shares the dict) is reused while GMRES needs at most STALE_GMRES_LIMIT
+    iterations with it: the operator is always the current one, so staleness costs only
+    Krylov iterations. Every solve is logged in problem.linear_log as (stage, relative
+    residual achieved, accepted); only a singular or non-finite system raises
+    LinearSolveError.
     """
     size = problem.nt * problem.ndof
+    log = problem.linear_log
     if method == "dense" or (method == "auto" and size <= DIRECT_LIMIT):
         lu = dense_factor(problem, A, B, C)
-        return lambda rhs, rtol=0.0: lu(rhs)
+
+        def direct(rhs, rtol=0.0):
+            log.append(("dense", None, True))
+            return lu(rhs)
+        return direct
     import scipy.sparse.linalg as spla
     matvec = problem.blade_operator(A, B, C)
     J = spla.LinearOperator((size, size), matvec=matvec, dtype=float)
-    # (preconditioner, GMRES restart, restarts)
-    makers = [(lambda: averaged_preconditioner(problem, A, B, C), 40, 1)]
-    if size <= DENSE_LIMIT:
-        makers.append((lambda: dense_factor(problem, A, B, C), 60, 2))
-    else:
-        makers.append((lambda: banded_preconditioner(problem, A, B, C, BANDWIDTH), 100, 4))
+    chain = chain_for(size)
     store = problem.preconditioners
     fresh = {}
 
-    def attempt(M, restart, restarts, rhs, rtol, nrm):
+    def attempt(M, restart, restarts, rhs, rtol, nrm, limit=None):
         count = [0]
+
+        def callback(_r):
+            count[0] += 1
+            if limit is not None and count[0] > limit:
+                raise _TooSlow
         M = spla.LinearOperator((size, size), matvec=M, dtype=float)
-        x, _ = spla.gmres(J, rhs, M=M, rtol=rtol, atol=0.0, restart=restart, maxiter=restarts,
-                          callback=lambda _r: count.__setitem__(0, count[0] + 1), callback_type="pr_norm")
+        try:
+            x, _ = spla.gmres(J, rhs, M=M, rtol=rtol, atol=0.0, restart=restart, maxiter=restarts,
+                              callback=callback, callback_type="pr_norm")
+        except _TooSlow:
+            return None, np.inf, count[0]
         # GMRES can stall just short of a tight tolerance at the round-off floor of
         # the operator: judge by the true residual, not by info
         return x, float(np.linalg.norm(matvec(x) - rhs)) / nrm, count[0]
+
+    def direct(M, rhs, nrm):
+        """The direct stage: x = LU^{-1} rhs, refined against the exact operator."""
+        x = M(rhs)
+        achieved = float(np.linalg.norm(matvec(x) - rhs)) / nrm
+        for _ in range(REFINEMENT_STEPS):
+            if not np.isfinite(achieved) or achieved <= 1e-12:
+                break
+            x2 = x + M(rhs - matvec(x))
+            a2 = float(np.linalg.norm(matvec(x2) - rhs)) / nrm
+            if not a2 < achieved:
+                break
+            x, achieved = x2, a2
+        return x, achieved
 
     def solve(rhs, rtol=1e-10):
         if not np.any(rhs):
             return np.zeros_like(rhs)
         nrm = float(np.linalg.norm(rhs))
-        best = np.inf
+        notes = []
         kept = store.get(key)
-        if kept is not None and kept[0] >= len(makers):
+        if kept is not None and kept[0] not in chain:
             kept = None
         preferred = kept[0] if kept is not None else problem.preferred_path
-        for i in sorted(range(len(makers)), key=lambda i: i != preferred):
-            make, restart, restarts = makers[i]
-            if kept is not None and kept[0] == i and i not in fresh:
-                x, achieved, its = attempt(kept[1], restart, restarts, rhs, rtol, nrm)
+        for name in sorted(chain, key=lambda s: s != preferred):
+            make, restart, restarts = STAGES[name]
+            if kept is not None and kept[0] == name and name not in fresh:
+                x, achieved, its = attempt(kept[1], restart, restarts, rhs, rtol, nrm, limit=STALE_GMRES_LIMIT)
                 if achieved <= 10.0 * rtol and its <= STALE_GMRES_LIMIT:
+                    log.append((name, achieved, True))
                     return x
-                best = min(best, achieved)
-            if i not in fresh:
-                fresh[i] = make()
-            x, achieved, its = attempt(fresh[i], restart, restarts, rhs, rtol, nrm)
-            if achieved <= 10.0 * rtol:
-                problem.preferred_path = i
+                notes.append(f"kept {name} {'too slow' if x is None else f'{achieved:.2e}'}")
+            if name not in fresh:
+                try:
+                    fresh[name] = make(problem, A, B, C)
+                except (np.linalg.LinAlgError, RuntimeError, ValueError, MemoryError) as exc:
+                    fresh[name] = None
+                    notes.append(f"{name} failed to build ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
+            if fresh[name] is None:
+                continue
+            x, achieved, its = attempt(fresh[name], restart, restarts, rhs, rtol, nrm)
+            if not achieved <= 10.0 * rtol and name in DIRECT_STAGES and name == chain[-1]:
+                x, achieved = direct(fresh[name], rhs, nrm)
+                accept = bool(np.isfinite(achieved))
+            else:
+                accept = achieved <= 10.0 * rtol
+            log.append((name, achieved, accept))
+            if accept:
+                problem.preferred_path = name
                 if key is not None:
-                    store[key] = (i, fresh[i])
+                    store[key] = (name, fresh[name])
                 return x
-            best = min(best, achieved)
-        raise RuntimeError("GMRES did not converge on the linearized periodic system "
-                           f"(best relative residual {best:.2e}, wanted {rtol:.1e})")
+            notes.append(f"{name} {achieved:.2e}")
+        raise LinearSolveError("no linear solver solved the blade system (relative residual wanted "
+                               f"{10.0 * rtol:.1e}; " + ", ".join(notes) + ")")
 
     return solve

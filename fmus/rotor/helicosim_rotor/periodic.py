@@ -46,6 +46,9 @@ CSTEP = complex_step.H
 # LU, so it pays even at a modest rate (measured: 0.05 -> 0.3 cut the coupled forward-flight
 # run from 13.7 to 11.6 s; 0.5 gave no more)
 CHORD_RATE = 0.3
+# the iteration is declared diverged when the scaled residual exceeds DIVERGED times its
+# starting value (the shipped scenarios stay below 10 times)
+DIVERGED = 1e8
 
 
 @dataclass
@@ -62,6 +65,11 @@ class PeriodicResult:
     residual_history: list = field(default_factory=list)  # max |scaled residual| before each correction
     njev: int = 0                     # linearizations (Jacobian evaluations) taken
     linearization: object = None      # the last Linearization (for chord steps of a later solve)
+    # the linear-solver stages that delivered corrections (linear_solvers.blade_solver), in the
+    # order of first use, e.g. ("averaged",), ("banded-3", "sparse-lu"); "dense": direct dense LU
+    linear_path: tuple = ()
+    linear_log: list = field(default_factory=list)   # (stage, relative residual, accepted) per blade solve
+    debug: str = ""                   # traceback of a failure, for a debug log (never in `message`)
 
 
 class PeriodicProblem:
@@ -86,7 +94,8 @@ class PeriodicProblem:
         self.residual_scale = residual_scale
         self.blade_jacobians = blade_jacobians
         self.preconditioners = {} if preconditioners is None else preconditioners
-        self.preferred_path = 0     # the GMRES preconditioner that worked last (linear_solvers)
+        self.preferred_path = "averaged"   # the linear-solver stage that worked last (linear_solvers)
+        self.linear_log = []        # (stage, relative residual, accepted) of every blade solve
 
     def rates(self, q):
         qd = np.einsum("tu,bui->bti", self.D1, q)
@@ -257,17 +266,31 @@ def solve_periodic(problem: PeriodicProblem, q0: np.ndarray, lambda0: float, *,
         residuals.append(res)
         it += 1
         if not np.isfinite(res):
-            return _result(problem, q, lam, False, "residual is not finite (the response diverged)", it,
+            return _result(problem, q, lam, False,
+                           f"residual is not finite at Newton iteration {it} (the response diverged; last "
+                           f"finite scaled residual {max([r for r in residuals if np.isfinite(r)] or [np.nan]):.3e}, "
+                           f"linear path {' > '.join(linear_path(problem)) or 'none'})", it,
                            steps, residuals, njev, lin)
+        if residuals and res > DIVERGED * residuals[0]:
+            return _result(problem, q, lam, False,
+                           f"periodic Newton iteration diverged at iteration {it} (scaled residual {res:.3e}, "
+                           f"{residuals[0]:.3e} at the start; linear path {' > '.join(linear_path(problem)) or 'none'})",
+                           it, steps, residuals, njev, lin)
         # inexact Newton: a linear tolerance proportional to the residual keeps the
         # convergence quadratic (Dembo, Eisenstat & Steihaug 1982) without solving the
         # early, far-from-converged corrections to round-off
         rtol = float(np.clip(1e-2 * res, 1e-10, 1e-4))
-        if lin is None or (stale and not chord):
-            lin = Linearization(problem, q, lam, linear_solver, rtol)
-            njev += 1
-            stale = False
-        dq, dlam = lin.correction(problem, R, g if iterate_lambda else None, rtol)
+        try:
+            if lin is None or (stale and not chord):
+                lin = Linearization(problem, q, lam, linear_solver, rtol)
+                njev += 1
+                stale = False
+            dq, dlam = lin.correction(problem, R, g if iterate_lambda else None, rtol)
+        except (linear_solvers.LinearSolveError, np.linalg.LinAlgError) as exc:
+            import traceback
+            return _result(problem, q, lam, False,
+                           f"periodic Newton iteration {it} (scaled residual {res:.3e}): {_one_line(exc)}",
+                           it, steps, residuals, njev, None, debug=traceback.format_exc())
         step = max(float(np.max(np.abs(dq))) if dq.size else 0.0, abs(dlam))
         steps.append(step)
         prev = (q, lam, res, stale)
@@ -282,11 +305,24 @@ def solve_periodic(problem: PeriodicProblem, q0: np.ndarray, lambda0: float, *,
                            njev, lin)
     return _result(problem, q, lam, False,
                    f"periodic Newton iteration did not converge in {max_iter} iterations "
-                   f"(last correction {steps[-1]:.3e})", max_iter, steps, residuals, njev, lin)
+                   f"(last correction {steps[-1]:.3e}, scaled residual {residuals[-1]:.3e}; "
+                   f"linear path {' > '.join(linear_path(problem)) or 'none'})", max_iter, steps, residuals,
+                   njev, lin)
 
 
-def _result(problem, q, lam, success, message, nit, steps, residuals, njev=0, lin=None):
+def linear_path(problem) -> tuple:
+    """The linear-solver stages that delivered corrections, in the order of first use."""
+    return tuple(dict.fromkeys(stage for stage, _, ok in problem.linear_log if ok))
+
+
+def _one_line(exc) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def _result(problem, q, lam, success, message, nit, steps, residuals, njev=0, lin=None, debug=""):
     qd, qdd = problem.rates(q)
     return PeriodicResult(q=q, qd=qd, qdd=qdd, lambda0=lam, success=success, message=message,
                           nit=nit, step_history=steps, residual_history=residuals, njev=njev,
-                          linearization=lin)
+                          linearization=lin, linear_path=linear_path(problem),
+                          linear_log=list(problem.linear_log), debug=debug)

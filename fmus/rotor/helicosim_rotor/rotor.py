@@ -21,7 +21,7 @@ named by the junction contract (fmi.contract).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -74,6 +74,11 @@ class PeriodicSolution:
     psi: np.ndarray          # collocation azimuths
     hub_samples: np.ndarray  # (n_t, 6) hub loads at the collocation azimuths
     njev: int = 0            # linearizations taken (nit minus the chord steps)
+    # linear-solver stages that delivered the Newton corrections, in the order of first use
+    # (linear_solvers.py): "dense", "averaged", "dense-lu", "banded-3", "sparse-lu"
+    linear_path: tuple = ()
+    linear_log: list = field(default_factory=list)   # (stage, relative residual, accepted) per blade solve
+    debug: str = ""          # traceback of a solver failure, for a debug log (message is one line)
 
     def hub_load(self, name: str) -> np.ndarray:
         """Coefficients (2N+1,) of one hub load, name in contract.HUB_LOADS."""
@@ -225,7 +230,7 @@ class RotorModel:
             blades=fourier.from_samples(samples, self.N, axis=-1),
             thrust=float(np.sum(np.mean(np.real(thrust), axis=1))),
             lambda_i=lam, lambda_total=self.inflow.mu_z + lam, mu=self.mu, psi=psi, hub_samples=hub_samples,
-            njev=res.njev)
+            njev=res.njev, linear_path=res.linear_path, linear_log=res.linear_log, debug=res.debug)
 
     def _default_residual_scale(self):
         # a generalized force of the size of the centrifugal flap moment of 1 rad
