@@ -166,6 +166,8 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         s["converged"] = bool(sol.success)
         s["scalars"]["residual"] = float(sol.step_history[-1]) if sol.step_history else 0.0
         if not sol.success:
+            if sol.debug:   # the traceback goes to the debug log, the message stays one line
+                self.log(f"periodic rotor response, traceback: {sol.debug}", category="logAll")
             self._fail(f"periodic rotor response: {sol.message}")
         s["hub_periodic"][:] = fourier.pack(sol.hub_loads)
         s["blade_periodic"][:] = 0.0
