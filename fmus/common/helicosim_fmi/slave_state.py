@@ -80,8 +80,8 @@ class GuardedStep:
     No exception may leave a slave method: pythonfmu 0.7's exception handler releases the
     slave class and instance once more than it should, and the host process later crashes
     in the garbage collector (measured). A failure is logged with its message (the host
-    sees it through its logger; a traceback of an unexpected error follows on the next
-    lines) and doStep returns False (fmi2Discard)."""
+    sees it through its logger; the traceback of an unexpected error is logged apart, with
+    status ok, for a debug log) and doStep returns False (fmi2Discard)."""
 
     log_prefix = ""     # e.g. "fuselage FMU: ", put before every logged failure
 
@@ -99,7 +99,9 @@ class GuardedStep:
         except SlaveFailure:
             return False
         except Exception as exc:
+            # the message the host shows is one line; the traceback goes to the debug log
+            self.log(f"{self.log_prefix}doStep traceback: {traceback.format_exc()}", category="logAll")
             self._log_error(f"{self.log_prefix}doStep at t={current_time:.6g} s failed: "
-                            f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}")
+                            f"{type(exc).__name__}: {exc}")
             return False
         return True
