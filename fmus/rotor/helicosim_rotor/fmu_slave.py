@@ -146,7 +146,8 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         except InputError as exc:
             self._init_error = f"bad parameter {exc.key}: {exc.message}"
         except Exception as exc:
-            self._init_error = f"rotor model construction failed: {exc}\n{traceback.format_exc()}"
+            self.log(f"rotor model construction, traceback: {traceback.format_exc()}", category="logAll")
+            self._init_error = f"rotor model construction failed: {type(exc).__name__}: {exc}"
         if self._init_error:
             self._model = None
             self.log(self._init_error, status=Fmi2Status.error)
