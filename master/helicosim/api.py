@@ -142,6 +142,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
     from .mcap_log import RunLog
     from .periodic_fmus import FuselagePeriodic, RotorPeriodic
     from .summary import build_summary, write_summary
+    from .trim import CONTROLS, TrimNewton, TrimSpec
 
     scenario = as_scenario(scenario, list(overrides or []), cwd=Path(cwd) if cwd else None)
     should_stop = should_stop or (lambda: False)
@@ -208,13 +209,18 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
 
         emit("start", {"configuration": scenario.configuration, "tolerance": tol, "harmonics": n,
                        "acceleration": scenario["coupling.acceleration"]})
+        trim = None
+        spec = TrimSpec.from_scenario(scenario)
+        if spec is not None:
+            trim = TrimNewton(spec, {k: scenario[k] for k in CONTROLS})
         mask = (blade_passage_mask(n, blades) if scenario["coupling.filter"] == "blade-passage"
                 else None)
         scheme = PartitionIteration(
             rotor, fuselage,
             make_acceleration(scenario["coupling.acceleration"], scenario["coupling.relaxation"]),
             RelativeChange(tol), scenario["coupling.max_iterations"],
-            callback=on_iteration, should_stop=should_stop, harmonic_mask=mask)
+            callback=on_iteration, should_stop=should_stop, harmonic_mask=mask, trim=trim,
+            trim_callback=lambda entry: log.trim_iteration(entry, (entry["iteration"] - 1) * period))
         result = scheme.run()
 
         summary_data = build_summary(result)
@@ -232,7 +238,10 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             log.status("converged", result.message)
         else:
             log.status("not-converged", result.message + "; residual history: "
-                       + ", ".join(f"{r:.3e}" for r in result.residual_history))
+                       + ", ".join(f"{r:.3e}" for r in result.residual_history)
+                       + ("; trim residual history: " + ", ".join(
+                           f"{r:.3e}" for r in result.trim["residual_history"])
+                          if result.trim else ""))
         t_rotor = fmus[0].fmi_time
         t_fus = fmus[1].fmi_time if len(fmus) > 1 else 0.0
         t_all = time.perf_counter() - t_start

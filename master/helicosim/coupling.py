@@ -63,6 +63,7 @@ class CouplingResult:
     time_rotor: float = 0.0  # wall time in rotor FMI calls [s]
     time_fuselage: float = 0.0
     time_total: float = 0.0
+    trim: dict | None = None  # trim summary (trim.TrimNewton.summary), None without [trim]
 
     def __repr__(self):
         return (f"CouplingResult(success={self.success}, status={self.status!r}, nit={self.nit}, "
@@ -87,8 +88,12 @@ class PartitionIteration:
                  acceleration: Acceleration, measure: RelativeChange, max_iterations: int,
                  callback: IterationCallback | None = None,
                  should_stop: Callable[[], bool] | None = None,
-                 harmonic_mask: np.ndarray | None = None):
+                 harmonic_mask: np.ndarray | None = None, trim=None,
+                 trim_callback: Callable[[dict], None] | None = None):
         self.rotor = rotor
+        self.trim = trim  # trim.TrimNewton or None (docs/trim.md)
+        self.trim_callback = trim_callback
+        self._trim_ok = trim is None
         self.mask = None if harmonic_mask is None else np.asarray(harmonic_mask, dtype=float)
         self.fuselage = fuselage
         self.acceleration = acceleration
@@ -99,6 +104,13 @@ class PartitionIteration:
 
     def _result(self, success, status, message, nit, residual, hist, relax, hub, x, newton, t0):
         r = self.rotor
+        if self.trim is not None:
+            if success and not self._trim_ok:
+                success, status = False, "not-converged"
+            if not self._trim_ok and status != "interrupted":
+                message += ("; trim not converged after " f"{len(self.trim.history)} iterations "
+                            "(max |scaled residual|: " + ", ".join(
+                                f"{h['max_residual']:.3e}" for h in self.trim.history) + ")")
         return CouplingResult(
             success=success, status=status, message=message, nit=nit, residual=residual,
             residual_history=hist, relaxation_history=relax,
@@ -108,7 +120,55 @@ class PartitionIteration:
             scalars=r.scalar_outputs() if hub is not None else {},
             rotor_newton=newton, time_rotor=r.fmu.fmi_time,
             time_fuselage=self.fuselage.fmu.fmi_time if self.fuselage is not None else 0.0,
-            time_total=time.perf_counter() - t0)
+            time_total=time.perf_counter() - t0,
+            trim=self.trim.summary(self._trim_ok) if self.trim is not None else None)
+
+    # -- trim, solved together with the partition iteration (trim.py) -------------------
+    def _trim_evaluate(self, x: np.ndarray, hub: np.ndarray) -> dict:
+        """Scaled trim residuals of the rotor evaluation just made (controls of the trim);
+        builds the trim Jacobian at this junction motion when needed; logs the iteration."""
+        tr, r = self.trim, self.rotor
+        spec = tr.spec
+        measured = spec.measured(hub, r.blade_outputs(), r.scalar_outputs(), tr.controls)
+        res = spec.residuals(measured)
+        entry = tr.record(res, measured)
+        self._trim_ok = tr.converged(res)
+        self._trim_built = False
+        if not self._trim_ok and tr.needs_jacobian():
+            def evaluate(controls):
+                h, b, sc, _ = r.probe(x, controls)
+                return spec.residuals(spec.measured(self._filter(h), b, sc, controls))
+            tr.build_jacobian(tr.vector(res), evaluate)
+            self._trim_built = True
+        if self.trim_callback:
+            self.trim_callback(entry)
+        return res
+
+    def _trim_step(self, res: dict) -> None:
+        self.rotor.set_controls(self.trim.step(self.trim.vector(res), self._trim_built))
+
+    def _run_rigid_trim(self, x, newton, t0) -> CouplingResult:
+        """Rigid hub with [trim]: Newton on the controls, one rotor solve an iteration."""
+        tr = self.trim
+        hub = None
+        for k in range(1, tr.spec.max_iterations + 1):
+            if self.should_stop():
+                return self._result(False, "interrupted", "interrupted by the user", k - 1,
+                                    float("nan"), [], [], hub, x, newton, t0)
+            hub = self.rotor.step(x)
+            problem = self._rotor_problem(newton)
+            if self.callback:
+                self.callback(k, None, None, newton[-1])
+            if problem:
+                return self._result(False, "not-converged", problem, k, float("nan"), [], [],
+                                    hub, x, newton, t0)
+            res = self._trim_evaluate(x, hub)
+            if self._trim_ok:
+                return self._result(True, "converged", f"rigid hub: trimmed in {k} iterations",
+                                    k, 0.0, [], [], hub, x, newton, t0)
+            self._trim_step(res)
+        return self._result(False, "not-converged", "rigid hub", tr.spec.max_iterations, float("nan"),
+                            [], [], hub, x, newton, t0)
 
     def _filter(self, coefficients: np.ndarray) -> np.ndarray:
         return coefficients if self.mask is None else coefficients * self.mask
@@ -129,6 +189,8 @@ class PartitionIteration:
         x = np.zeros(shape)
         newton: list[dict] = []
 
+        if self.fuselage is None and self.trim is not None:
+            return self._run_rigid_trim(x, newton, t0)
         if self.fuselage is None:  # rigid-hub: the junction is held still
             hub = self.rotor.step(x)
             problem = self._rotor_problem(newton)
@@ -152,6 +214,7 @@ class PartitionIteration:
                                     x_tilde, newton, t0)
             hub = self._filter(self.rotor.step(x))  # (a)-(b)
             problem = self._rotor_problem(newton)
+            trim_res = self._trim_evaluate(x, hub) if self.trim is not None and not problem else None
             x_tilde = self._filter(self.fuselage.step(hub))  # (c)
             res = self.measure.residual(x, x_tilde)  # (d)
             hist.append(res)
@@ -161,7 +224,7 @@ class PartitionIteration:
                     self.callback(k, res, None, newton[-1])
                 return self._result(False, "not-converged", problem, k, res, hist, relax, hub,
                                     x_tilde, newton, t0)
-            if self.measure.converged(res):
+            if self.measure.converged(res) and self._trim_ok:
                 relax.append(None)
                 if self.callback:
                     self.callback(k, res, None, newton[-1])
@@ -178,6 +241,11 @@ class PartitionIteration:
                                     f"diverged: non-finite junction motion at iteration {k}", k, res,
                                     hist, relax, hub, x_tilde, newton, t0)
             x = self.acceleration.perform(x, x_tilde)
+            if trim_res is not None and not self._trim_ok:
+                if len(self.trim.history) >= self.trim.spec.max_iterations:
+                    return self._result(False, "not-converged", f"iteration {k}", k, res, hist,
+                                        relax + [None], hub, x_tilde, newton, t0)
+                self._trim_step(trim_res)
             relax.append(self.acceleration.relaxation)
             if self.callback:
                 self.callback(k, res, self.acceleration.relaxation, newton[-1])

@@ -210,6 +210,16 @@ class Fmu:
         s = self.slave
         self._call("fmi2DoStep", s.fmi2DoStep, s.component, t, h, 1)
 
+    def get_state(self):
+        """fmi2GetFMUstate: an opaque state to roll back to (free it with `free_state`)."""
+        return self._call("fmi2GetFMUstate", self.slave.getFMUstate)
+
+    def set_state(self, state) -> None:
+        self._call("fmi2SetFMUstate", self.slave.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        self._call("fmi2FreeFMUstate", self.slave.freeFMUstate, state)
+
     def close(self) -> None:
         try:
             if self.slave is not None and self.slave.component is not None and not self._fatal:

@@ -8,6 +8,8 @@ Topics (contract, issue 2 section 5):
 - `/rotor/hub_loads`   one per azimuth step of the converged period, t in [0, T), psi = Omega t.
 - `/rotor/blade`       one per azimuth step and blade.
 - `/fuselage/junction` one per azimuth step (coupled only): disp/vel/acc from the series.
+- `/trim/iteration`    one per trim iteration (with [trim]): controls, scaled residuals,
+                       measured target quantities, whether the trim Jacobian was rebuilt.
 A metadata record `helicosim` carries the scenario text, package versions and SHA-256 of
 each FMU file.
 
@@ -67,6 +69,12 @@ SCHEMAS = {
     "/fuselage/junction": ("helicosim.Junction", _obj(
         {"psi": _NUM, "disp": _triple(JUNCTION), "vel": _triple(JUNCTION), "acc": _triple(JUNCTION)},
         title="junction motion in R0: m, rad and their time derivatives")),
+    "/trim/iteration": ("helicosim.TrimIteration", _obj(
+        {"iteration": {"type": "integer"}, "controls": {"type": "object", "additionalProperties": _NUM},
+         "residuals": {"type": "object", "additionalProperties": _NUMNULL},
+         "measured": {"type": "object", "additionalProperties": _NUMNULL},
+         "max_residual": _NUMNULL, "jacobian_built": {"type": "boolean"}},
+        title="trim iteration: controls (rad), scaled target residuals (docs/trim.md)")),
 }
 
 
@@ -125,6 +133,15 @@ class RunLog:
             "iteration": int(k), "residual": _finite(residual), "relaxation": _finite(relaxation),
             "rotor_newton_iterations": int(it) if it is not None else None,
             "rotor_residual": _finite(newton.get("residual"))})
+
+    def trim_iteration(self, entry: dict, t: float) -> None:
+        self._write("/trim/iteration", t, {
+            "iteration": int(entry["iteration"]),
+            "controls": {k: float(v) for k, v in entry["controls"].items()},
+            "residuals": {k: _finite(v) for k, v in entry["residuals"].items()},
+            "measured": {k: _finite(v) for k, v in entry["measured"].items()},
+            "max_residual": _finite(entry["max_residual"]),
+            "jacobian_built": bool(entry["jacobian_built"])})
 
     def periodic(self, result, steps: int, blades: int) -> None:
         """The converged (or last) period, sampled at `steps` azimuths, t = psi / Omega."""

@@ -64,6 +64,28 @@ class RotorPeriodic(PeriodicFmu):
         self.scalars = [s for s in contract.ROTOR_SCALARS if fmu.has(s)]
         self._scalars = fmu.real_group(self.scalars) if self.scalars else None
 
+    def set_controls(self, controls: dict[str, float]) -> None:
+        """Set the rotor's tunable trim controls (flight.theta0, ...); the FMU uses them
+        from the next doStep on (docs/trim.md)."""
+        self.fmu.set_parameters(controls, only_existing=False)
+
+    def probe(self, coefficients: np.ndarray, controls: dict[str, float]):
+        """The periodic answer for other controls at the same junction motion, rolled back:
+        (hub coefficients, blade outputs, scalars); the FMU's state afterwards is the one
+        before the call (fmi2Get/SetFMUstate)."""
+        state = self.fmu.get_state()
+        try:
+            self.set_controls(controls)
+            self._in.set(coefficients)
+            self.fmu.do_step(self.t, self.period)
+            self.calls += 1
+            out = (self._out.get().reshape(-1, 2 * self.n + 1), self.blade_outputs(),
+                   self.scalar_outputs(), self.newton_status())
+            self.fmu.set_state(state)
+        finally:
+            self.fmu.free_state(state)
+        return out
+
     def newton_status(self) -> dict:
         """The rotor's own periodic solve: Newton iterations, residual, converged (if offered)."""
         out = {}

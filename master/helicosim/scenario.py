@@ -54,6 +54,27 @@ MASTER_KEYS: tuple[Key, ...] = (
         "`blade-passage`: keep only the mean and multiples of N_b per rev in the exchanged "
         "junction motion and hub loads (exact for identical blades); `none`: keep all harmonics",
         choices=("blade-passage", "none")),
+    # [trim] (docs/trim.md)
+    Key("trim.free", "string-list", "", None,
+        "trim controls solved for (none: no trim); as many as there are targets",
+        choices=("flight.theta0", "flight.theta1c", "flight.theta1s", "flight.shaft_tilt")),
+    Key("trim.tolerance", "real", "", 1e-6, "convergence: max |scaled target residual| (docs/trim.md)",
+        check=positive),
+    Key("trim.max_iterations", "integer", "", 30,
+        "trim Newton steps before giving up (exit 3); in `coupled` one a partition iteration",
+        check=at_least(1)),
+    Key("trim.weight", "real", "N", None, "free-flight trim: the weight the rotor carries",
+        check=positive),
+    Key("trim.drag_area", "real", "m^2", 0.0,
+        "free-flight trim: fuselage drag D = 1/2 rho V^2 f, f the flat-plate area",
+        check=at_least(0.0)),
+    Key("trim.targets.thrust", "real", "N", None, "target mean rotor thrust (rotor.thrust)"),
+    Key("trim.targets.beta1c", "real", "rad", None, "target blade-1 root flap cos 1/rev"),
+    Key("trim.targets.beta1s", "real", "rad", None, "target blade-1 root flap sin 1/rev"),
+    Key("trim.targets.Mx", "real", "N m", None, "target mean hub moment Mx (R0)"),
+    Key("trim.targets.My", "real", "N m", None, "target mean hub moment My (R0)"),
+    Key("trim.targets.propulsive", "boolean", "", False,
+        "free flight: rotor force balances trim.weight and the drag, Mx = My = 0 (4 targets)"),
     # [output]
     Key("output.mcap", "path", "", None, "MCAP log (relative to the scenario)",
         default_doc="results/<scenario stem>.mcap (relative to the current directory)"),
@@ -97,7 +118,12 @@ def _rule_harmonics(values, err, purpose):
             f"at most {hmax} harmonics exist, so at most {(hmax - 1) // 2} blades")
 
 
-PURPOSE_RULES: list[Callable] = [_rule_harmonics, _rule_fuselage]
+def _rule_trim(values, err, purpose):
+    from .trim import check_trim_values
+    check_trim_values(values, err)
+
+
+PURPOSE_RULES: list[Callable] = [_rule_harmonics, _rule_fuselage, _rule_trim]
 
 
 # --------------------------------------------------------------------------- data object

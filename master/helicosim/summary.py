@@ -1,7 +1,8 @@
 """Summary JSON of a `cosim run` (contract, issue 2 section 5).
 
 Top-level keys: converged, iterations, residual, residual_history, configuration, mu,
-inflow_ratio, thrust, blade{flap, ...}, hub_loads{Fx..Mz}, junction{x..rz} (coupled only).
+inflow_ratio, thrust, blade{flap, ...}, hub_loads{Fx..Mz}, junction{x..rz} (coupled only),
+trim{converged, iterations, controls, residuals, ...} (with a [trim] table, docs/trim.md).
 Every periodic quantity is {"mean": m, "cos": [c1..cN], "sin": [s1..sN]} with
 x(psi) = m + sum_n (c_n cos n psi + s_n sin n psi), psi = Omega t the azimuth of blade 1.
 Non-finite numbers (a diverged run) are written as null so the file stays valid JSON.
@@ -49,6 +50,12 @@ def build_summary(result) -> dict:
         "hub_loads": ({c: fourier.as_dict(result.hub_loads[i]) for i, c in enumerate(HUB_LOADS)}
                       if result.hub_loads is not None else None),
     }
+    if getattr(result, "trim", None) is not None:
+        t = result.trim
+        out["trim"] = {"converged": t["converged"], "iterations": t["iterations"],
+                       "controls": t["controls"], "residuals": t["residuals"],
+                       "targets": t["targets"], "jacobian_builds": t["jacobian_builds"],
+                       "probe_solves": t["probe_solves"], "residual_history": t["residual_history"]}
     if result.configuration == "coupled":
         out["junction"] = ({c: fourier.as_dict(result.junction[i]) for i, c in enumerate(JUNCTION)}
                            if result.junction is not None else None)

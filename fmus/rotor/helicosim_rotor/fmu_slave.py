@@ -77,7 +77,10 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
                                       getter=lambda: s["mode"], setter=lambda v: s.__setitem__("mode", v)))
         for key in KEYS:
             cls = {"Real": Real, "Integer": Integer, "String": String}[key.fmi_type]
-            self.register_variable(cls(key.path, causality=P, variability=fixed,
+            # the trim controls may change between doSteps (FMI 2.0 CS: tunable parameters
+            # may be set in step mode); the model picks them up at the next doStep
+            var = Fmi2Variability.tunable if key.path in RotorModel.CONTROL_KEYS else fixed
+            self.register_variable(cls(key.path, causality=P, variability=var,
                                        getter=lambda name=key.path: s["params"][name],
                                        setter=lambda v, name=key.path: set_param(name, v)))
 
@@ -154,10 +157,23 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
     def _step(self, current_time: float, step_size: float) -> None:
         if self._model is None:
             self._fail(getattr(self, "_init_error", None) or "rotor model not initialized")
+        self._sync_controls()
         if self._s["mode"] == "periodic":
             self._periodic_step()
         else:
             self._transient_step(current_time, step_size)
+
+    def _sync_controls(self):
+        """Tunable controls set since the last doStep reach the model (RotorModel.set_controls)."""
+        m, params = self._model, self._s["params"]
+        now = m.controls()
+        changed = {k: float(params[k]) for k in RotorModel.CONTROL_KEYS
+                   if k in self._s["given"] and float(params[k]) != now[k]}
+        if changed:
+            bad = [k for k, v in changed.items() if not np.isfinite(v)]
+            if bad:
+                self._fail(f"bad parameter {bad[0]}: must be finite, got {changed[bad[0]]}")
+            m.set_controls(**changed)
 
     def _periodic_step(self):
         s, m = self._s, self._model

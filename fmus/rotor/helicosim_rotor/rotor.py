@@ -21,6 +21,7 @@ named by the junction contract (fmi.contract).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,6 +113,35 @@ class RotorModel:
         self._linearization = {}        # last converged Linearization, per number of solved blades
         self.use_blade_symmetry = True  # solve one blade when the hub motion allows (solve_periodic)
         self.transient = None
+
+    CONTROL_KEYS = ("flight.theta0", "flight.theta1c", "flight.theta1s", "flight.shaft_tilt")
+
+    def set_controls(self, **values) -> None:
+        """Change the trim controls (keys of CONTROL_KEYS, dotted or short: theta0, theta1c,
+        theta1s, shaft_tilt) between periodic solves. The warm start, the kept linearization
+        and the preconditioners stay: the next solve starts from the last solution (trim,
+        docs/trim.md). The flight quantities are rebuilt by the same expressions as in
+        __init__, so an unchanged value gives a bitwise-identical model."""
+        p = dict(self.p)
+        for k, v in values.items():
+            key = k if k.startswith("flight.") else "flight." + k
+            if key not in self.CONTROL_KEYS:
+                raise KeyError(f"not a control: {k}")
+            p[key] = float(v)
+        self.p = p
+        V, aF = p["flight.speed"], p["flight.shaft_tilt"]
+        tip = self.omega * self.R
+        self.mu = V * np.cos(aF) / tip
+        mu_z = V * np.sin(aF) / tip
+        self.inflow = dataclasses.replace(self.inflow, mu=self.mu, mu_z=mu_z)
+        self.context = dataclasses.replace(
+            self.context, inflow=self.inflow,
+            controls=dataclasses.replace(self.context.controls, theta0=p["flight.theta0"],
+                                         theta1c=p["flight.theta1c"], theta1s=p["flight.theta1s"]),
+            air_velocity_R0=np.array([V * np.cos(aF), 0.0, -V * np.sin(aF)]))
+
+    def controls(self) -> dict:
+        return {k: self.p[k] for k in self.CONTROL_KEYS}
 
     # -- environment ------------------------------------------------------------------
     def environment(self, t: np.ndarray, hub: HubMotion, lambda0, blades: int | None = None) -> BladeEnvironment:
