@@ -204,7 +204,12 @@ class PartitionIteration:
 
         hist: list[float] = []
         relax: list[float | None] = []
-        self.acceleration.initialize(x)
+        # with [trim], the accelerated unknown is z = [junction coefficients, free controls]:
+        # the coupled fixed-point map is (x, u) -> (F(R(x, u)), u - J^-1 r(x, u)), so the
+        # acceleration (IQN-ILS) learns the interaction of trim and coupling (docs/trim.md)
+        trimmed = self.trim is not None
+        nx = x.size
+        self.acceleration.initialize(np.concatenate([x.ravel(), self.trim.u]) if trimmed else x)
         hub = None
         x_tilde = x
         for k in range(1, self.max_iterations + 1):
@@ -240,12 +245,19 @@ class PartitionIteration:
                 return self._result(False, "not-converged",
                                     f"diverged: non-finite junction motion at iteration {k}", k, res,
                                     hist, relax, hub, x_tilde, newton, t0)
-            x = self.acceleration.perform(x, x_tilde)
-            if trim_res is not None and not self._trim_ok:
-                if len(self.trim.history) >= self.trim.spec.max_iterations:
+            if trimmed:
+                if len(self.trim.history) >= self.trim.spec.max_iterations and not self._trim_ok:
                     return self._result(False, "not-converged", f"iteration {k}", k, res, hist,
                                         relax + [None], hub, x_tilde, newton, t0)
-                self._trim_step(trim_res)
+                u = self.trim.u
+                u_tilde = (self.trim.proposal(self.trim.vector(trim_res), self._trim_built)
+                           if self.trim.jacobian is not None else u)
+                z = self.acceleration.perform(np.concatenate([x.ravel(), u]),
+                                              np.concatenate([x_tilde.ravel(), u_tilde]))
+                x = z[:nx].reshape(x.shape)
+                self.rotor.set_controls(self.trim.set_free(z[nx:]))
+            else:
+                x = self.acceleration.perform(x, x_tilde)
             relax.append(self.acceleration.relaxation)
             if self.callback:
                 self.callback(k, res, self.acceleration.relaxation, newton[-1])

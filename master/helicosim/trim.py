@@ -18,8 +18,8 @@ T_ref is the thrust target, else trim.weight, else the first evaluated thrust.
 The step is Newton's, u <- u - J^-1 r, with J from forward differences of the periodic
 rotor solve (one extra rotor doStep per free control, rolled back with fmi2Get/SetFMUstate,
 at the junction motion of the current evaluation). J is kept and reused across iterations
-(a chord iteration) and rebuilt when convergence slows: when the residual norm fell by
-less than a factor SLOW since the last step taken with a kept J. Steps are limited to
+(a chord iteration) and rebuilt when convergence slows: when, over the last REBUILD_WINDOW iterations since
+J was built, the largest scaled residual fell by less than a factor SLOW per iteration. Steps are limited to
 MAX_STEP rad per control.
 
 `TrimNewton` holds the iteration; the periodic loop (coupling.PartitionIteration) calls
@@ -39,7 +39,8 @@ CONTROLS = ("flight.theta0", "flight.theta1c", "flight.theta1s", "flight.shaft_t
 TARGETS = ("thrust", "beta1c", "beta1s", "Mx", "My")
 PROPULSIVE = ("vertical", "propulsive", "Mx", "My")
 FD_STEP = 1e-4      # rad: forward-difference step of the trim Jacobian
-SLOW = 0.25         # rebuild J when |r| fell by less than this factor in a chord step
+SLOW = 0.25         # rebuild J when |r| fell by less than this factor per step ...
+REBUILD_WINDOW = 3  # ... over this many steps since it was built
 MAX_STEP = 0.05     # rad: largest change of one control in one step
 
 
@@ -141,6 +142,7 @@ class TrimNewton:
     probes: int = 0
     _rebuild: bool = True
     _fresh: bool = False                        # J was built at the current iterate
+    _built_at: int = 0                          # len(history) when J was last built
 
     @property
     def u(self) -> np.ndarray:
@@ -171,9 +173,13 @@ class TrimNewton:
     def needs_jacobian(self) -> bool:
         if self.jacobian is None or self._rebuild:
             return True
-        if len(self.history) >= 2 and not self._fresh:
-            prev, now = self.history[-2]["max_residual"], self.history[-1]["max_residual"]
-            if now > SLOW * prev:
+        # slow: over the last REBUILD_WINDOW evaluations since J was built, the residual
+        # fell by less than SLOW per iteration on average
+        since = len(self.history) - self._built_at
+        if since >= REBUILD_WINDOW:
+            prev = self.history[-1 - REBUILD_WINDOW]["max_residual"]
+            now = self.history[-1]["max_residual"]
+            if now > SLOW ** REBUILD_WINDOW * prev:
                 return True
         return False
 
@@ -189,8 +195,26 @@ class TrimNewton:
         self.jacobian = J
         self.jacobian_builds += 1
         self._rebuild = False
+        self._built_at = len(self.history)
         if self.history:
             self.history[-1]["jacobian_built"] = True
+
+    def proposal(self, r: np.ndarray, built_now: bool) -> np.ndarray:
+        """u - J^-1 r (limited to MAX_STEP): the Newton update of the free controls, as the
+        trim's part of the coupled fixed-point map (coupling.py)."""
+        self._fresh = built_now
+        try:
+            du = -np.linalg.solve(self.jacobian, r)
+        except np.linalg.LinAlgError:
+            du = -np.linalg.lstsq(self.jacobian, r, rcond=None)[0]
+        big = np.max(np.abs(du)) if du.size else 0.0
+        if big > MAX_STEP:
+            du *= MAX_STEP / big
+        return self.u + du
+
+    def set_free(self, u) -> dict[str, float]:
+        self.controls = self.with_free(u)
+        return self.controls
 
     def step(self, r: np.ndarray, built_now: bool) -> dict[str, float]:
         """The next controls (Newton step with the kept J, limited to MAX_STEP)."""
