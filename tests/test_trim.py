@@ -180,3 +180,41 @@ def test_unreachable_target_exits_3_with_the_residual_history(fmu_dir, tmp_path,
     assert len(s["trim"]["residual_history"]) == 4
     status = [m for _, _, m in read_messages(tmp_path / "u.mcap", topics=["/run/status"])][-1]
     assert status["status"] == "not-converged" and "trim residual history" in status["message"]
+
+
+def test_free_flight_trim_balances_weight_and_drag(fmu_dir, tmp_path):
+    """Propulsive trim (4 controls incl. the shaft tilt): the mean rotor force, resolved in
+    the flight path axes (R0 z up the shaft, tilted forward by alpha), carries the weight
+    and the flat-plate drag D = 1/2 rho V^2 f, and the mean hub moments vanish."""
+    W, f = 22065.0, 1.0
+    ov = ["configuration=rigid-hub",
+          'trim.free=["flight.theta0","flight.theta1c","flight.theta1s","flight.shaft_tilt"]',
+          "trim.targets.propulsive=true", f"trim.weight={W}", f"trim.drag_area={f}"]
+    r = helicosim.run(FORWARD_RIGID, ov, mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
+    assert r.converged, r.message
+    s = r.summary
+    a = s["trim"]["controls"]["flight.shaft_tilt"]
+    h = {k: v["mean"] for k, v in s["hub_loads"].items()}
+    sc = load_scenario(FORWARD_RIGID)
+    D = 0.5 * sc["flight.density"] * sc["flight.speed"] ** 2 * f
+    up = h["Fz"] * np.cos(a) + h["Fx"] * np.sin(a)
+    forward = h["Fz"] * np.sin(a) - h["Fx"] * np.cos(a)
+    assert up == pytest.approx(W, rel=2e-6)
+    assert forward == pytest.approx(D, abs=2e-6 * W)
+    assert abs(h["Mx"]) < 2e-6 * W * sc["rotor.radius"] and abs(h["My"]) < 2e-6 * W * sc["rotor.radius"]
+    # the disk tilts forward by about atan((D + H) / W), H = Fx the rotor's own drag
+    assert a == pytest.approx(np.arctan((D + h["Fx"]) / W), rel=0.02)
+
+
+@pytest.mark.slow
+def test_forward_trimmed_scenario_converges_coupled(fmu_dir, tmp_path):
+    """scenarios/forward-trimmed.toml: elastic blades, as350-class airframe, trimmed to the
+    thrust of paper-forward.toml and zero mean hub moments (about 60 s)."""
+    r = helicosim.run(ROOT / "scenarios" / "forward-trimmed.toml", mcap=tmp_path / "f.mcap",
+                      fmu_dir=fmu_dir)
+    assert r.converged, r.message
+    s = r.summary
+    assert s["configuration"] == "coupled" and s["trim"]["converged"]
+    assert abs(s["thrust"] / 11500.0 - 1) < 1e-6
+    for m in ("Mx", "My"):
+        assert abs(s["hub_loads"][m]["mean"]) < 1e-6 * 11500.0 * 5.345

@@ -64,6 +64,7 @@ class CouplingResult:
     time_fuselage: float = 0.0
     time_total: float = 0.0
     trim: dict | None = None  # trim summary (trim.TrimNewton.summary), None without [trim]
+    stations: dict[str, np.ndarray] = field(default_factory=dict)  # station -> (3, 2N+1) ax, ay, az (coupled)
 
     def __repr__(self):
         return (f"CouplingResult(success={self.success}, status={self.status!r}, nit={self.nit}, "
@@ -121,7 +122,9 @@ class PartitionIteration:
             rotor_newton=newton, time_rotor=r.fmu.fmi_time,
             time_fuselage=self.fuselage.fmu.fmi_time if self.fuselage is not None else 0.0,
             time_total=time.perf_counter() - t0,
-            trim=self.trim.summary(self._trim_ok) if self.trim is not None else None)
+            trim=self.trim.summary(self._trim_ok) if self.trim is not None else None,
+            stations=({k: self._filter(v) for k, v in self.fuselage.station_outputs().items()}
+                      if self.fuselage is not None and hub is not None else {}))
 
     # -- trim, solved together with the partition iteration (trim.py) -------------------
     def _trim_evaluate(self, x: np.ndarray, hub: np.ndarray) -> dict:

@@ -8,6 +8,8 @@ Topics (contract, issue 2 section 5):
 - `/rotor/hub_loads`   one per azimuth step of the converged period, t in [0, T), psi = Omega t.
 - `/rotor/blade`       one per azimuth step and blade.
 - `/fuselage/junction` one per azimuth step (coupled only): disp/vel/acc from the series.
+- `/fuselage/stations` one per azimuth step (coupled, when the fuselage FMU offers them):
+                       {psi, <station>: {ax, ay, az}} accelerations [m/s^2], R0.
 - `/trim/iteration`    one per trim iteration (with [trim]): controls, scaled residuals,
                        measured target quantities, whether the trim Jacobian was rebuilt.
 A metadata record `helicosim` carries the scenario text, package versions and SHA-256 of
@@ -69,6 +71,10 @@ SCHEMAS = {
     "/fuselage/junction": ("helicosim.Junction", _obj(
         {"psi": _NUM, "disp": _triple(JUNCTION), "vel": _triple(JUNCTION), "acc": _triple(JUNCTION)},
         title="junction motion in R0: m, rad and their time derivatives")),
+    "/fuselage/stations": ("helicosim.Stations", {
+        "type": "object", "title": "fuselage station accelerations in R0 (m/s^2) vs psi of blade 1",
+        "properties": {"psi": _NUM}, "required": ["psi"],
+        "additionalProperties": _obj({a: _NUMNULL for a in ("ax", "ay", "az")})}),
     "/trim/iteration": ("helicosim.TrimIteration", _obj(
         {"iteration": {"type": "integer"}, "controls": {"type": "object", "additionalProperties": _NUM},
          "residuals": {"type": "object", "additionalProperties": _NUMNULL},
@@ -172,6 +178,13 @@ class RunLog:
                     "disp": {c: _finite(d[i, j]) for i, c in enumerate(JUNCTION)},
                     "vel": {c: _finite(v[i, j]) for i, c in enumerate(JUNCTION)},
                     "acc": {c: _finite(a[i, j]) for i, c in enumerate(JUNCTION)}})
+        stations = {st: fourier.evaluate(c, psi) for st, c in getattr(result, "stations", {}).items()}
+        if stations:
+            for j in range(steps):
+                msg = {"psi": float(psi[j])}
+                msg.update({st: {a: _finite(v[i, j]) for i, a in enumerate(("ax", "ay", "az"))}
+                            for st, v in stations.items()})
+                self._write("/fuselage/stations", t[j], msg)
 
     def close(self) -> None:
         if self._closed:

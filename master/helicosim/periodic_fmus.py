@@ -123,3 +123,19 @@ class FuselagePeriodic(PeriodicFmu):
     def __init__(self, fmu: Fmu, harmonics: int, omega: float):
         super().__init__(fmu, harmonics, omega, contract.hub_slot_names(harmonics),
                          contract.junction_slot_names(harmonics))
+        # optional station accelerations (contract: all of a station's variables or none;
+        # third-party FMUs may have none)
+        names = sorted({m.group(1) for v in fmu.variables if (m := contract.STATION_RE.match(v))})
+        self.stations = [st for st in names
+                         if all(nm in fmu.variables for a in contract.STATION_PERIODIC
+                                for nm in contract.slot_names(contract.station_periodic(st, a), harmonics))]
+        slots = [nm for st in self.stations for a in contract.STATION_PERIODIC
+                 for nm in contract.slot_names(contract.station_periodic(st, a), harmonics)]
+        self._stations = fmu.real_group(slots) if slots else None
+
+    def station_outputs(self) -> dict[str, np.ndarray]:
+        """{station: (3, 2N+1) coefficients of ax, ay, az [m/s^2]} of the last step, R0."""
+        if self._stations is None:
+            return {}
+        flat = self._stations.get().reshape(len(self.stations), 3, 2 * self.n + 1)
+        return {st: flat[i] for i, st in enumerate(self.stations)}

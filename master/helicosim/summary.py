@@ -2,7 +2,8 @@
 
 Top-level keys: converged, iterations, residual, residual_history, configuration, mu,
 inflow_ratio, thrust, blade{flap, ...}, hub_loads{Fx..Mz}, junction{x..rz} (coupled only),
-trim{converged, iterations, controls, residuals, ...} (with a [trim] table, docs/trim.md).
+trim{converged, iterations, controls, residuals, ...} (with a [trim] table, docs/trim.md),
+stations{<s>: {ax, ay, az}} (coupled, when the fuselage FMU offers station accelerations).
 Every periodic quantity is {"mean": m, "cos": [c1..cN], "sin": [s1..sN]} with
 x(psi) = m + sum_n (c_n cos n psi + s_n sin n psi), psi = Omega t the azimuth of blade 1.
 Non-finite numbers (a diverged run) are written as null so the file stays valid JSON.
@@ -15,7 +16,7 @@ import math
 from pathlib import Path
 
 from helicosim_fmi import fourier
-from helicosim_fmi.contract import HUB_LOADS, JUNCTION
+from helicosim_fmi.contract import HUB_LOADS, JUNCTION, STATION_PERIODIC
 
 
 def _num(v):
@@ -56,6 +57,9 @@ def build_summary(result) -> dict:
                        "controls": t["controls"], "residuals": t["residuals"],
                        "targets": t["targets"], "jacobian_builds": t["jacobian_builds"],
                        "probe_solves": t["probe_solves"], "residual_history": t["residual_history"]}
+    if getattr(result, "stations", None):
+        out["stations"] = {st: {a: fourier.as_dict(c[i]) for i, a in enumerate(STATION_PERIODIC)}
+                           for st, c in result.stations.items()}
     if result.configuration == "coupled":
         out["junction"] = ({c: fourier.as_dict(result.junction[i]) for i, c in enumerate(JUNCTION)}
                            if result.junction is not None else None)
