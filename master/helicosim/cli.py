@@ -220,6 +220,14 @@ def cmd_check(args) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- plot
+
+def cmd_plot(args) -> int:
+    from . import plot
+    print(plot.main(args.mcap, args.quantities, args.output))
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- main
 
 def build_parser() -> argparse.ArgumentParser:
@@ -260,6 +268,14 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="check a fuselage FMU against the junction contract")
     c.add_argument("fmu", metavar="FUSELAGE.fmu")
     c.set_defaults(func=cmd_check)
+
+    pl = sub.add_parser("plot", help="azimuth plots of logged quantities of a finished run")
+    pl.add_argument("mcap", metavar="RUN.mcap")
+    pl.add_argument("quantities", nargs="*", metavar="QUANTITY",
+                    help="e.g. hub_loads.Fz blade.flap stations.pilot.az junction.acc.rx "
+                         "(default: the hub loads and blade 1's flap)")
+    pl.add_argument("-o", "--output", metavar="PNG", help="the PNG (default RUN.png beside the log)")
+    pl.set_defaults(func=cmd_plot)
     return p
 
 
