@@ -26,7 +26,8 @@ HUB_LOAD_UNITS = ("N", "N", "N", "N m", "N m", "N m")
 JUNCTION_KINDS = ("disp", "vel", "acc")   # junction.<kind>.<c>: instantaneous (transient) motion
 # blade outputs of the rotor FMU, blade<k>.periodic.<q>.* and blade<k>.<q> (docs/fmi-interface.md)
 BLADE_QUANTITIES = ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag",
-                    "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist")
+                    "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist",
+                    "tip_flap_acc_abs", "tip_lag_acc_abs", "mid_flap_acc_abs", "mid_lag_acc_abs")
 # rotor scalar outputs the master reads when present
 ROTOR_SCALARS = ("rotor.thrust", "rotor.inflow_induced", "rotor.inflow_ratio", "rotor.mu")
 # station accelerations of a fuselage FMU (optional): station.<s>.acc.<x|y|z> and

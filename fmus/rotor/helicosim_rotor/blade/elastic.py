@@ -40,8 +40,8 @@ from .. import complex_step
 from ..aero.quasi_steady import section_loads
 from .base import BladeEnvironment, BladeLoads
 from .config import collective_pitch, structure_from_params
-from .hinge_chain import project, root_kinematics, section_kinematics
-from .inertia import inertial_density, inertial_mass_density, inertial_resultants
+from .hinge_chain import point_kinematics, project, root_kinematics, section_kinematics
+from .inertia import _absolute, inertial_density, inertial_mass_density, inertial_resultants
 from .linearization import chain_points, point_tangents
 from ..fmi import InputError
 from .section import SOURCE
@@ -59,7 +59,8 @@ class ElasticBlade:
     """Elastic finite-element blade with root flap/lag/pitch DOFs (free, sprung, damped or locked)."""
 
     observable_names = ("flap", "lag", "pitch", "tip_flap", "tip_lag", "mid_flap", "mid_lag",
-                        "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist")
+                        "tip_flap_acc", "tip_lag_acc", "mid_flap_acc", "mid_lag_acc", "tip_twist",
+                        "tip_flap_acc_abs", "tip_lag_acc_abs", "mid_flap_acc_abs", "mid_lag_acc_abs")
 
     def __init__(self, structure: BladeStructure, *, chord: float, root_cutout: float = 0.0,
                  aero_points: int = DEFAULT_AERO_POINTS):
@@ -124,6 +125,8 @@ class ElasticBlade:
         e = np.minimum(np.searchsorted(st.nodes, x, side="right") - 1, st.n_el - 1)
         s = 2.0 * (x - st.nodes[e]) / st.le[e] - 1.0
         self.obs_el = e
+        self.obs_x = x
+        self.obs_theta = st.sections.at(st.attach + x).theta
         self.obs_N = np.stack([interpolation_matrices(np.array([s[k]]), st.le[e[k]:e[k] + 1])[0][0, 0]
                                for k in range(2)])            # (2, 9, 18)
 
@@ -322,9 +325,10 @@ class ElasticBlade:
 
     def observables(self, q, qd, qdd, env: BladeEnvironment) -> dict:
         st = self.st
-        qf, _, qddf = self.expand(q, qd, qdd, env)
-        qf, qddf = np.real(qf), np.real(qddf)
+        qf, qdf, qddf = self.expand(q, qd, qdd, env)
+        qf, qdf, qddf = np.real(qf), np.real(qdf), np.real(qddf)
         out = {"flap": st.root.geometry.precone + qf[..., 0], "lag": qf[..., 1], "pitch": qf[..., 2]}
+        (w, wa, ah, _, _), _ = self._env_arrays(env, False)
         for k, where in enumerate(("tip", "mid")):
             e = self.obs_el[k]
             N = self.obs_N[k]
@@ -334,6 +338,15 @@ class ElasticBlade:
             out[f"{where}_lag"] = loc[..., 1]
             out[f"{where}_flap_acc"] = acc[..., 2]
             out[f"{where}_lag_acc"] = acc[..., 1]
+            # absolute (inertial) acceleration of the elastic-axis point, components along the
+            # blade's rotating hub frame R1 (z up the shaft, y in the disk plane toward the
+            # leading edge): the point chain of eq. 8 with the root hinges, plus the frame's
+            # rotation, Coriolis and the hub acceleration (inertia.py, eq. 16)
+            jets = [np.einsum("ai,...i->...a", N, st.gather(a)[..., e, :]) for a in (qf, qdf, qddf)]
+            r0, _, _ = point_kinematics(*jets, self.obs_x[k], self.obs_theta[k], st.root.geometry)
+            a_abs = np.real(_absolute(r0, np.real(w), np.real(wa), np.real(ah)))
+            out[f"{where}_flap_acc_abs"] = a_abs[..., 2]
+            out[f"{where}_lag_acc_abs"] = a_abs[..., 1]
             if where == "tip":
                 out["tip_twist"] = loc[..., 5]
         return out
