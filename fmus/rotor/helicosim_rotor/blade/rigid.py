@@ -60,6 +60,42 @@ class RigidBlade:
         self.s_m, self.w_m = _gauss(0.0, L, 4)
         r0 = max(root_cutout, self.e)
         self.s_a, self.w_a = _gauss(r0 - self.e, L, n_aero) if r0 < self.R else (np.zeros(0), np.zeros(0))
+        self.s_a0 = r0 - self.e
+        self.n_aero = n_aero
+        x, w = np.polynomial.legendre.leggauss(n_aero // 2)
+        self._half_rule = (x, w, n_aero - n_aero // 2, *np.polynomial.legendre.leggauss(n_aero - n_aero // 2))
+
+    def aero_points(self, env: BladeEnvironment, beta=None):
+        """Aerodynamic quadrature points s and weights, (n_aero,) or S + (n_aero,).
+
+        In forward flight the section loads have a kink (|U_T| U_T) at the reverse-flow
+        boundary U_T = 0, r = -mu R sin psi on the retreating side. One Gauss rule straddling
+        it converges slowly, so at each azimuth where the boundary lies inside the
+        aerodynamic span the span is split there: n_aero/2 Gauss points on each side. The
+        boundary is taken at s = -mu R sin psi - e (the hinge offset, small flapping and hub
+        motion neglected: the residual kink offset is O(beta^2) of s). Elsewhere, and always
+        in hover, the one rule of n_aero points is used."""
+        mu = getattr(getattr(env.rotor, "inflow", None), "mu", 0.0)
+        if mu == 0.0 or self.s_a.size == 0:
+            return self.s_a, self.w_a
+        psi = np.asarray(env.psi, dtype=float)
+        s0, L = self.s_a0, self.R - self.e
+        kink = -mu * self.R * np.sin(psi) - self.e
+        if beta is not None:      # the flapped blade reaches the boundary at s cos(beta)
+            kink = kink / np.cos(np.real(np.broadcast_to(beta, psi.shape)))
+        split = (kink > s0 + 1e-9 * L) & (kink < L - 1e-9 * L)
+        if not np.any(split):
+            return self.s_a, self.w_a
+        x1, w1, _, x2, w2 = self._half_rule
+        k = np.where(split, kink, 0.5 * (s0 + L))[..., None]
+        s_in = 0.5 * (k - s0) * x1 + 0.5 * (k + s0)
+        w_in = 0.5 * (k - s0) * w1
+        s_out = 0.5 * (L - k) * x2 + 0.5 * (L + k)
+        w_out = 0.5 * (L - k) * w2
+        s_split = np.concatenate([s_in, s_out], -1)
+        w_split = np.concatenate([w_in, w_out], -1)
+        sp = split[..., None]
+        return (np.where(sp, s_split, self.s_a), np.where(sp, w_split, self.w_a))
 
     # -- flap-hinge moments of inertia, for users and tests ---------------------------
     @property
@@ -101,7 +137,8 @@ class RigidBlade:
     def _aero(self, beta, bd, bdd, env: BladeEnvironment):
         """Section loads at the aerodynamic Gauss points: (r, t, F_y, F_z, M_x, y_B, x_B)."""
         rotor = env.rotor
-        r, rd, _, t = self._points(beta, bd, bdd, self.s_a)
+        s_a, w_a = self.aero_points(env, beta)
+        r, rd, _, t = self._points(beta, bd, bdd, s_a)
         f = env.frame
         w_frame = f.v_hub[..., None, :] + cross(f.omega[..., None, :], r)
         lam = rotor.inflow.local(env.lambda0, r[..., 0] / rotor.radius, env.psi[..., None])
@@ -112,37 +149,37 @@ class RigidBlade:
         yB[..., 1] = 1.0
         U_T = -w[..., 1]
         U_P = -np.sum(w * t, -1)
-        station = (self.e + self.s_a) / rotor.radius
+        station = (self.e + s_a) / rotor.radius
         c = rotor.controls
         theta = c.root_pitch(env.psi)[..., None] + c.twist * station
         theta_dot = c.root_pitch_rate(env.psi, rotor.omega)[..., None] + 0.0 * station
         F_y, F_z, M_x = section_loads(U_T, U_P, theta, theta_dot, self.chord, rotor.density, rotor.airfoil)
         xB = cross(yB, t)
-        return r, t, F_y, F_z, M_x, yB, xB
+        return r, t, F_y, F_z, M_x, yB, xB, s_a, w_a
 
     # -- BladeModel interface -----------------------------------------------------------
     def residual(self, q, qd, qdd, env: BladeEnvironment):
         shape = np.shape(env.psi)
         beta, bd, bdd = self._angles(q, qd, qdd, shape)
-        r_a, t_a, F_y, F_z, _, _, _ = self._aero(beta, bd, bdd, env)
-        thrust = np.sum(self.w_a * (F_z * t_a[..., 2]), -1)      # y_B has no z part
+        r_a, t_a, F_y, F_z, _, _, _, s_a, w_a = self._aero(beta, bd, bdd, env)
+        thrust = np.sum(w_a * (F_z * t_a[..., 2]), -1)      # y_B has no z part
         if self.locked:
             return np.zeros(shape + (0,), dtype=np.result_type(thrust)), thrust
         r, rd, rdd, t = self._points(beta, bd, bdd, self.s_m)
         acc = self._absolute_acceleration(r, rd, rdd, env)
         inertia = np.sum(self.w_m * self.m * self.s_m * np.sum(acc * t, -1), -1)
-        aero = np.sum(self.w_a * self.s_a * F_z, -1)
+        aero = np.sum(w_a * s_a * F_z, -1)
         R = inertia + self.k_beta * beta + self.c_beta * bd - aero
         return R[..., None], thrust
 
     def loads(self, q, qd, qdd, env: BladeEnvironment) -> BladeLoads:
         shape = np.shape(env.psi)
         beta, bd, bdd = self._angles(q, qd, qdd, shape)
-        r_a, t_a, F_y, F_z, M_x, yB, xB = self._aero(beta, bd, bdd, env)
+        r_a, t_a, F_y, F_z, M_x, yB, xB, _, w_a = self._aero(beta, bd, bdd, env)
         f_a = F_y[..., None] * yB + F_z[..., None] * t_a
         r, rd, rdd, t = self._points(beta, bd, bdd, self.s_m)
         acc = self._absolute_acceleration(r, rd, rdd, env)
-        wa = self.w_a[:, None]
+        wa = np.asarray(w_a)[..., None]
         wm = (self.w_m * self.m)[:, None]
         force = np.sum(wa * f_a, -2) - np.sum(wm * acc, -2)
         moment = (np.sum(wa * (cross(r_a, f_a) + M_x[..., None] * xB), -2)
