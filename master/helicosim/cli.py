@@ -228,6 +228,14 @@ def cmd_plot(args) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- study
+
+def cmd_study(args) -> int:
+    from . import study
+    study.main(args.output, quick=args.quick, fmu_dir=args.fmu_dir)
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- main
 
 def build_parser() -> argparse.ArgumentParser:
@@ -276,6 +284,14 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default: the hub loads and blade 1's flap)")
     pl.add_argument("-o", "--output", metavar="PNG", help="the PNG (default RUN.png beside the log)")
     pl.set_defaults(func=cmd_plot)
+
+    st = sub.add_parser("study", help="the paper's coupled study: figures, CSVs, deviation table, claims")
+    st.add_argument("name", choices=["paper"], help="the study (paper: Xiong & Yu section 5)")
+    st.add_argument("-o", "--output", default="study", metavar="DIR", help="output folder (default study/)")
+    st.add_argument("--quick", action="store_true", help="4 elements, 24 steps a rev (tests)")
+    st.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
+                    help="where FMUs are built or reused (default build/fmus)")
+    st.set_defaults(func=cmd_study)
     return p
 
 
