@@ -98,6 +98,12 @@ def cmd_run(args) -> int:
         display.error("interrupted")
         return EXIT_INTERRUPTED
     display.final_table(res.coupling, res.scenario["rotor.blades"])
+    trim = res.summary.get("trim")
+    if trim:   # docs/trim.md
+        display.console.print(
+            f"trim: {'converged' if trim['converged'] else 'NOT converged'} in {trim['iterations']} "
+            "iterations; " + ", ".join(f"{k} = {v:.6g}" for k, v in trim["controls"].items())
+            + "; max |residual| " + f"{max(abs(v) for v in trim['residuals'].values()):.2e}")
     if res.converged:
         display.console.print(res.message)
         code = EXIT_OK
