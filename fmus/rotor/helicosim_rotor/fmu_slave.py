@@ -168,7 +168,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         m, params = self._model, self._s["params"]
         now = m.controls()
         changed = {k: float(params[k]) for k in RotorModel.CONTROL_KEYS
-                   if k in self._s["given"] and float(params[k]) != now[k]}
+                   if params[k] is not None and float(params[k]) != now[k]}
         if changed:
             bad = [k for k, v in changed.items() if not np.isfinite(v)]
             if bad:
