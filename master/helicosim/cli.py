@@ -98,6 +98,12 @@ def cmd_run(args) -> int:
         display.error("interrupted")
         return EXIT_INTERRUPTED
     display.final_table(res.coupling, res.scenario["rotor.blades"])
+    trim = res.summary.get("trim")
+    if trim:   # docs/trim.md
+        display.console.print(
+            f"trim: {'converged' if trim['converged'] else 'NOT converged'} in {trim['iterations']} "
+            "iterations; " + ", ".join(f"{k} = {v:.6g}" for k, v in trim["controls"].items())
+            + "; max |residual| " + f"{max(abs(v) for v in trim['residuals'].values()):.2e}")
     if res.converged:
         display.console.print(res.message)
         code = EXIT_OK
@@ -286,6 +292,19 @@ def cmd_sweep(args) -> int:
         display.error(f"{res.failed + res.missing} of {len(spec.points)} points did not converge "
                       f"or have no result (see results.csv, status and message)")
         return EXIT_NOT_CONVERGED
+# --------------------------------------------------------------------------- plot
+
+def cmd_plot(args) -> int:
+    from . import plot
+    print(plot.main(args.mcap, args.quantities, args.output))
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- study
+
+def cmd_study(args) -> int:
+    from . import study
+    study.main(args.output, quick=args.quick, fmu_dir=args.fmu_dir)
     return EXIT_OK
 
 
@@ -342,6 +361,21 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
                    help="where the FMUs are built once, or reused (default build/fmus)")
     w.set_defaults(func=cmd_sweep)
+    pl = sub.add_parser("plot", help="azimuth plots of logged quantities of a finished run")
+    pl.add_argument("mcap", metavar="RUN.mcap")
+    pl.add_argument("quantities", nargs="*", metavar="QUANTITY",
+                    help="e.g. hub_loads.Fz blade.flap stations.pilot.az junction.acc.rx "
+                         "(default: the hub loads and blade 1's flap)")
+    pl.add_argument("-o", "--output", metavar="PNG", help="the PNG (default RUN.png beside the log)")
+    pl.set_defaults(func=cmd_plot)
+
+    st = sub.add_parser("study", help="the paper's coupled study: figures, CSVs, deviation table, claims")
+    st.add_argument("name", choices=["paper"], help="the study (paper: Xiong & Yu section 5)")
+    st.add_argument("-o", "--output", default="study", metavar="DIR", help="output folder (default study/)")
+    st.add_argument("--quick", action="store_true", help="4 elements, 24 steps a rev (tests)")
+    st.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
+                    help="where FMUs are built or reused (default build/fmus)")
+    st.set_defaults(func=cmd_study)
     return p
 
 
