@@ -285,6 +285,12 @@ def test_row_builder_takes_stations_and_trim_when_present():
     row = row_from_summary(nested, 3)
     assert row["stations.pilot.ax.nbrev"] == 5.0 and row["stations.pilot.az.nbrev"] == 5.0
     assert row["trim.theta0"] == 0.12
+    trimmed = dict(base, trim={"converged": True, "iterations": 4, "controls": {"theta0": 0.13, "theta1c": -0.01},
+                               "residuals": {"thrust": 1e-7}, "residual_history": [1.0, 1e-7]})
+    row = row_from_summary(trimmed, 3)
+    assert (row["trim.converged"], row["trim.iterations"], row["trim.controls.theta0"],
+            row["trim.controls.theta1c"], row["trim.residuals.thrust"]) == (True, 4, 0.13, -0.01, 1e-7)
+    assert "trim.residual_history" not in row      # lists are not columns
     flat = dict(base, **{"stations.pilot.ay": series})
     assert row_from_summary(flat, 3)["stations.pilot.ay.nbrev"] == 5.0
 
