@@ -2,7 +2,8 @@
 
 Exit codes (contract): 0 converged / ok, 1 internal failure (the FMU's own message is
 shown), 2 bad input (one line "FILE: KEY: problem", no traceback), 3 not converged,
-130 interrupted (Ctrl-C).
+130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM, as batch schedulers and Dask
+send it; the run stops the same way as on Ctrl-C).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from . import display
 from .errors import FmuError, InputError
 
 EXIT_OK, EXIT_FAILURE, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_TERMINATED = 128 + signal.SIGTERM
 
 DEFAULT_FMU_DIR = Path("build") / "fmus"   # as helicosim.run's
 
@@ -29,29 +31,41 @@ def _repo_root() -> Path:
 
 
 class _Interrupt:
-    """SIGINT handler: the first Ctrl-C asks the iteration to stop at the next FMU call
-    boundary (an exception raised inside a pythonfmu slave would only come back as an
-    FMU failure); a second Ctrl-C raises KeyboardInterrupt at once."""
+    """SIGINT and SIGTERM handler: the first signal asks the iteration to stop at the next
+    FMU call boundary (an exception raised inside a pythonfmu slave would only come back as
+    an FMU failure); a second one raises KeyboardInterrupt at once. Either way the run log
+    is closed with status `interrupted`. Python's default SIGTERM action kills the process
+    without closing anything (the MCAP then lacks its summary section)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
         self.requested = False
-        self._old = None
+        self.signum: int | None = None
+        self._old: dict = {}
 
     def __call__(self, signum, frame):
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
+        self.signum = signum
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_TERMINATED if self.signum == signal.SIGTERM else EXIT_INTERRUPTED
 
     def __enter__(self):
-        try:
-            self._old = signal.signal(signal.SIGINT, self)
-        except ValueError:  # not the main thread
-            self._old = None
+        for sig in self.SIGNALS:
+            try:
+                self._old[sig] = signal.signal(sig, self)
+            except ValueError:  # not the main thread
+                pass
         return self
 
     def __exit__(self, *exc):
-        if self._old is not None:
-            signal.signal(signal.SIGINT, self._old)
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
 
 
 # --------------------------------------------------------------------------- run
@@ -80,23 +94,23 @@ def cmd_run(args) -> int:
                       should_stop=lambda: interrupt.requested)
         except KeyboardInterrupt:
             display.error("interrupted")
-            return EXIT_INTERRUPTED
+            return interrupt.exit_code
         except (InputError, FmuError) as exc:
             if interrupt.requested:
                 display.error("interrupted")
-                return EXIT_INTERRUPTED
+                return interrupt.exit_code
             display.error(str(exc))
             return EXIT_INPUT if isinstance(exc, InputError) else EXIT_FAILURE
         except Exception as exc:  # an internal bug: say so, keep the traceback for the report
             if interrupt.requested:
                 display.error("interrupted")
-                return EXIT_INTERRUPTED
+                return interrupt.exit_code
             display.error(f"internal error: {exc.__class__.__name__}: {exc}")
             traceback.print_exc(file=sys.stderr)
             return EXIT_FAILURE
     if res.status == "interrupted":
         display.error("interrupted")
-        return EXIT_INTERRUPTED
+        return interrupt.exit_code
     display.final_table(res.coupling, res.scenario["rotor.blades"])
     if res.converged:
         display.console.print(res.message)

@@ -11,9 +11,13 @@ Topics (contract, issue 2 section 5):
 A metadata record `helicosim` carries the scenario text, package versions and SHA-256 of
 each FMU file.
 
-The file is written unchunked and flushed after every status message: what was written is
-on disk even if the process dies; `close()` (called on success, failure and Ctrl-C) writes
-the summary section so every reader opens it.
+The file is written in chunks (ZSTD), and the chunk in progress is closed and flushed
+after every status message and every coupling iteration (`checkpoint`): if the process is
+killed (SIGKILL, out of memory, power of the node) the file ends after the last completed
+iteration, without a summary section. `read_messages` (mcap's indexed reader) needs the
+summary section; `read_partial` reads such a file sequentially up to the last complete
+chunk. `close()` (called on success, failure, Ctrl-C and SIGTERM) writes the summary
+section so every reader opens it.
 """
 
 from __future__ import annotations
@@ -88,7 +92,9 @@ class RunLog:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, use_chunking=False)
+        # chunk_size: a coupled run's periodic section (~10^4 messages) fits a few chunks;
+        # `checkpoint` closes a chunk early after every status and iteration message
+        self._writer = Writer(self._file, use_chunking=True, chunk_size=1 << 20)
         from . import __version__
         self._writer.start(profile="", library=f"helicosim {__version__}")
         self._channels = {}
@@ -115,6 +121,15 @@ class RunLog:
         self._write("/run/status", self.last_time if t is None else t,
                     {"status": status, "message": message})
         self.last_status = status
+        self.checkpoint()
+
+    def checkpoint(self) -> None:
+        """Close the chunk in progress and flush it to the operating system: a process
+        killed after this call leaves a file that `read_partial` reads up to here."""
+        flush = getattr(self._writer, "flush", None)   # mcap >= 1.2: Writer.flush
+        if flush is None:  # pragma: no cover - older mcap: the same, by its private name
+            flush = getattr(self._writer, "_Writer__finalize_chunk")
+        flush()
         self._file.flush()
 
     def iteration(self, k: int, residual: float | None, relaxation: float | None, t: float,
@@ -125,6 +140,7 @@ class RunLog:
             "iteration": int(k), "residual": _finite(residual), "relaxation": _finite(relaxation),
             "rotor_newton_iterations": int(it) if it is not None else None,
             "rotor_residual": _finite(newton.get("residual"))})
+        self.checkpoint()
 
     def periodic(self, result, steps: int, blades: int) -> None:
         """The converged (or last) period, sampled at `steps` azimuths, t = psi / Omega."""
@@ -175,3 +191,46 @@ def read_messages(path, topics=None) -> list[tuple[str, int, dict]]:
         for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=False):
             out.append((channel.topic, message.log_time, json.loads(message.data)))
     return out
+
+
+def read_partial(path, topics=None) -> list[tuple[str, int, dict]]:
+    """As `read_messages`, for a file that may have been cut off (the writer was killed):
+    a sequential read (mcap's StreamReader) that returns the messages of every complete
+    chunk and stops at the first incomplete record. On a complete file it returns the
+    same messages as `read_messages`. `is_complete(path)` says whether the file has its
+    summary section (closed by `RunLog.close`)."""
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+    out = []
+    channels: dict[int, str] = {}
+    wanted = None if topics is None else set(topics)
+    with open(path, "rb") as f:
+        records = StreamReader(f, record_size_limit=1 << 30).records
+        while True:
+            try:
+                rec = next(records)
+            except StopIteration:
+                break
+            except Exception:  # a truncated record (EndOfFile, a short chunk): stop here
+                break
+            if isinstance(rec, Channel):
+                channels[rec.id] = rec.topic
+            elif isinstance(rec, Message):
+                topic = channels.get(rec.channel_id)
+                if wanted is None or topic in wanted:
+                    out.append((topic, rec.log_time, json.loads(rec.data)))
+    return out
+
+
+def is_complete(path) -> bool:
+    """True if the MCAP file ends with its footer and magic (written by `RunLog.close`)."""
+    from mcap.records import Footer
+    from mcap.stream_reader import StreamReader
+    footer = False
+    try:
+        with open(path, "rb") as f:
+            for rec in StreamReader(f, record_size_limit=1 << 30).records:
+                footer = footer or isinstance(rec, Footer)   # then the closing magic is read
+    except Exception:
+        return False
+    return footer
