@@ -15,15 +15,26 @@ modelIdentifier carries the current hash.
 
 Builds run in a subprocess, so the calling process never imports the packages
 under their FMU names.
+
+The FMU's linux64 binary is helicosim's own FMI 2.0 wrapper (fmus/native/fmi2_python.c
+with the bootstrap boot.py compiled in), built here with the system C compiler and cached
+by source hash, in place of pythonfmu 0.7's libpythonfmu-export.so (whose reference-count
+and lifetime errors docs/fmi-tools.md lists). resources/python_env.json records the
+interpreter the FMU was built with. Without a C compiler (or with
+HELICOSIM_FMU_LOADER=pythonfmu) the FMU keeps pythonfmu's loader, with a warning. The
+win64 binary is always pythonfmu's.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +47,10 @@ SHARED_DIR = ROOT / "fmus" / "common" / "helicosim_fmi"   # bundled into every F
 SHARED_NAME = "_fmi"
 DEFAULT_OUTDIR = Path("build") / "fmus"
 HASH_LENGTH = 12
+NATIVE_DIR = ROOT / "fmus" / "native"          # helicosim's FMI 2.0 wrapper (C) and its bootstrap
+NATIVE_SOURCES = ("fmi2_python.c", "boot.py")
+LOADER_ENV = "HELICOSIM_FMU_LOADER"             # "native" (default) or "pythonfmu"
+REQUIRED_PACKAGES = ("numpy", "scipy")          # what the slaves import (python_env.json)
 
 
 class BuildError(RuntimeError):
@@ -75,6 +90,10 @@ def content_hash(kind: _FmuKind, airframe: Path | None = None) -> str:
     h.update(b"helicosim-fmu-v1\0" + kind.model_prefix.encode() + b"\0")
     h.update(_pythonfmu_version().encode() + b"\0")
     h.update(Path(__file__).read_bytes())
+    h.update(loader().encode() + b"\0")
+    if loader() == "native":
+        for name in NATIVE_SOURCES:
+            h.update((NATIVE_DIR / name).read_bytes() + b"\0")
     for folder in (kind.package_dir, SHARED_DIR):
         for path in _source_files(folder):
             h.update(str(path.relative_to(folder)).encode() + b"\0")
@@ -85,6 +104,117 @@ def content_hash(kind: _FmuKind, airframe: Path | None = None) -> str:
     if airframe is not None:
         h.update(b"airframe\0" + airframe.read_bytes())
     return h.hexdigest()[:HASH_LENGTH]
+
+
+def loader() -> str:
+    """The FMU's linux64 loader: "native" (helicosim's wrapper, needs a C compiler) or
+    "pythonfmu" (pythonfmu's own; chosen by HELICOSIM_FMU_LOADER or when no compiler)."""
+    want = os.environ.get(LOADER_ENV, "native").strip().lower() or "native"
+    if want not in ("native", "pythonfmu"):
+        raise ValueError(f"{LOADER_ENV}={want!r}: expected 'native' or 'pythonfmu'")
+    if want == "native" and _compiler() is None:
+        return "pythonfmu"
+    return want
+
+
+def _compiler() -> str | None:
+    return shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+
+
+def libpython() -> str:
+    """The shared libpython of this interpreter ("" if it is linked statically)."""
+    names = [sysconfig.get_config_var("INSTSONAME"), sysconfig.get_config_var("LDLIBRARY")]
+    folders = [sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("LIBPL"),
+               os.path.join(sys.base_prefix, "lib")]
+    multiarch = sysconfig.get_config_var("MULTIARCH")
+    if multiarch and sysconfig.get_config_var("LIBDIR"):
+        folders.append(os.path.join(sysconfig.get_config_var("LIBDIR"), multiarch))
+    for name in names:
+        if not name or not name.endswith((".so", ".so.1.0")) and ".so." not in name:
+            continue
+        for folder in folders:
+            if folder and os.path.isfile(os.path.join(folder, name)):
+                return os.path.realpath(os.path.join(folder, name))
+    return ""
+
+
+def python_env() -> dict:
+    """What resources/python_env.json records: the building interpreter and its packages."""
+    import site
+    paths = sysconfig.get_paths()
+    sp = []
+    for p in [paths.get("purelib"), paths.get("platlib")] + list(site.getsitepackages()):
+        if p and p not in sp and os.path.isdir(p):
+            sp.append(p)
+    return {"executable": sys.executable, "prefix": sys.prefix, "base_prefix": sys.base_prefix,
+            "version": list(sys.version_info[:3]), "site_packages": sp, "libpython": libpython(),
+            "requires": list(REQUIRED_PACKAGES),
+            "override": {"site_packages": "HELICOSIM_FMU_SITE_PACKAGES",
+                         "libpython": "HELICOSIM_FMU_LIBPYTHON"}}
+
+
+def _c_string(text: str) -> str:
+    out = []
+    for line in text.splitlines(keepends=True):
+        chunk = "".join(c if (32 <= ord(c) < 127 and c not in '"\\?') else
+                        "".join(f"\\{b:03o}" for b in c.encode("utf-8")) for c in line)
+        out.append(f'"{chunk}"')
+    return "\n".join(out) or '""'
+
+
+def native_wrapper(cache_dir: str | os.PathLike) -> Path:
+    """Compile helicosim's FMI 2.0 wrapper (cached in `cache_dir` by the hash of its
+    sources, the compiler and the recorded libpython). Raises BuildError on failure."""
+    cc = _compiler()
+    if cc is None:
+        raise BuildError("no C compiler (cc or gcc) found")
+    lib = libpython()
+    h = hashlib.sha256(b"helicosim-native-v1\0" + cc.encode() + b"\0" + lib.encode() + b"\0")
+    for name in NATIVE_SOURCES:
+        h.update((NATIVE_DIR / name).read_bytes() + b"\0")
+    out = Path(cache_dir) / f"fmi2_python-{h.hexdigest()[:HASH_LENGTH]}.so"
+    if out.is_file():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="helicosim_native_") as tmp:
+        header = Path(tmp) / "boot.h"
+        header.write_text("/* generated by helicosim.build */\n"
+                          f"#define HELICOSIM_LIBPYTHON {_c_string(lib)}\n"
+                          "static const char HELICOSIM_BOOT[] =\n"
+                          f"{_c_string((NATIVE_DIR / 'boot.py').read_text(encoding='utf-8'))};\n",
+                          encoding="ascii")
+        so = Path(tmp) / "wrapper.so"
+        cmd = [cc, "-shared", "-fPIC", "-O2", "-Wall", "-fvisibility=hidden",
+               "-Wl,-z,nodelete", "-Wl,--no-undefined", f"-I{tmp}",
+               str(NATIVE_DIR / "fmi2_python.c"), "-o", str(so), "-ldl", "-lpthread"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0 or not so.is_file():
+            raise BuildError(f"compiling the FMI wrapper failed ({' '.join(cmd)}):\n"
+                             f"{proc.stdout}\n{proc.stderr}".strip())
+        partial = out.with_suffix(".so.partial")
+        shutil.copy2(so, partial)
+        os.replace(partial, out)
+    return out
+
+
+def _repack(built: Path, name: str, wrapper: Path | None, env: dict) -> None:
+    """Replace the linux64 binary by `wrapper` (if given) and add resources/python_env.json."""
+    target = f"binaries/linux64/{name}.so"
+    repacked = built.with_suffix(".repack")
+    with zipfile.ZipFile(built) as src, zipfile.ZipFile(repacked, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            if wrapper is not None and item.filename == target:
+                continue
+            if item.filename == "resources/python_env.json":
+                continue
+            dst.writestr(item, src.read(item.filename))
+        if wrapper is not None:
+            info = zipfile.ZipInfo(target, date_time=(2020, 1, 1, 0, 0, 0))
+            info.external_attr = 0o755 << 16
+            info.compress_type = zipfile.ZIP_DEFLATED
+            dst.writestr(info, wrapper.read_bytes())
+        dst.writestr("resources/python_env.json", json.dumps(env, indent=2) + "\n")
+    os.replace(repacked, built)
 
 
 def model_identifier(fmu: Path) -> str | None:
@@ -106,6 +236,12 @@ def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> 
     if precheck is not None:
         precheck()
     dest.parent.mkdir(parents=True, exist_ok=True)
+    wrapper = None
+    if loader() == "native":
+        wrapper = native_wrapper(dest.parent / ".native")
+    elif os.environ.get(LOADER_ENV, "native").strip().lower() != "pythonfmu":
+        warnings.warn(f"{dest.name}: no C compiler found, the FMU uses pythonfmu 0.7's loader, "
+                      "which can abort the host process at exit (docs/fmi-tools.md)", stacklevel=3)
     with tempfile.TemporaryDirectory(prefix="helicosim_build_") as tmp:
         tmp = Path(tmp)
         pkg = f"{kind.package}_{digest}"
@@ -125,8 +261,12 @@ def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> 
             "# namespace that it never took (Py_DECREF on the borrowed PyModule_GetDict):\n"
             "# without a compensating, never-released reference per execution the namespace\n"
             "# is freed while in use (second instance fails, or the heap is corrupted at exit).\n"
-            "import ctypes as _ctypes\n"
-            "_ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))\n\n\n"
+            "# helicosim's own wrapper (linux64; fmus/native) imports the script once and\n"
+            "# does not do that: it lists the module in sys._helicosim_native_loader.\n"
+            "import sys as _sys\n"
+            "if __name__ not in getattr(_sys, '_helicosim_native_loader', ()):\n"
+            "    import ctypes as _ctypes\n"
+            "    _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))\n\n\n"
             f"class {name}({kind.base_class}):\n"
             f"    pass\n")
         cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(script),
@@ -141,6 +281,7 @@ def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> 
         built = tmp / "out" / f"{name}.fmu"
         if proc.returncode != 0 or not built.exists():
             raise BuildError(f"building {dest.name} failed:\n{proc.stdout}\n{proc.stderr}".strip())
+        _repack(built, name, wrapper, python_env())
         partial = dest.with_suffix(".fmu.partial")
         shutil.copy2(built, partial)
         os.replace(partial, dest)   # never leave a half-written FMU under the final name
