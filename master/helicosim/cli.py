@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import signal
-import os
 import sys
 import traceback
 from pathlib import Path
@@ -297,16 +296,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def entry() -> None:
-    """The `cosim` command: main(), then leave the process without interpreter and library
-    teardown. The outputs are complete and closed by then (MCAP, summary, stdout flushed);
-    the teardown only frees memory, and with pythonfmu 0.7 FMUs loaded through fmpy it has
-    aborted the process after a successful run ("corrupted double-linked list" in a shared
-    library's exit handler, about 1 run in 10 with the elastic rotor), turning a correct
-    result into exit status 134. docs/design.md has the measurements."""
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(int(code or 0))
+    """The `cosim` command: main(), then the normal interpreter shutdown. (Until issue 13
+    this left through os._exit: with pythonfmu 0.7's loader the teardown could abort the
+    process with heap corruption after a successful run; the FMUs now carry helicosim's
+    own FMI wrapper, docs/fmi-tools.md.)"""
+    sys.exit(main())
 
 
 if __name__ == "__main__":
