@@ -7,11 +7,13 @@
   process (a different host: Python's ctypes, the host's own interpreter): equal to 1e-12
   relative (the same arithmetic; the tolerance only allows for a different BLAS thread
   split), and the restored run equals the first one bitwise.
+- The ecos C++ CLI (from ecospy) runs the rotor FMU alone, without LD_PRELOAD.
 - A Python host without scipy: fmi2Instantiate fails and the FMI logger receives a message
   naming the package and the interpreter it looked in.
 """
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -53,9 +55,13 @@ def _clean_env():
 
 
 def test_c_host_steps_the_rotor_without_ld_preload(c_host, rotor_fmu, tmp_path):
+    import json
     from helicosim.build import model_identifier
     with zipfile.ZipFile(rotor_fmu) as z:
         z.extractall(tmp_path / "fmu")
+    env = json.loads((tmp_path / "fmu" / "resources" / "python_env.json").read_text())
+    if not env["libpython"]:
+        pytest.skip("the building Python has no shared libpython (Debian: apt-get install libpython3.X)")
     binary = tmp_path / "fmu" / "binaries" / "linux64" / f"{model_identifier(rotor_fmu)}.so"
     uri = (tmp_path / "fmu" / "resources").as_uri()
     out = subprocess.run([str(c_host), str(binary), uri, str(_vr(rotor_fmu, "mode")), "transient",
@@ -112,3 +118,23 @@ def test_python_without_scipy_names_the_missing_package(rotor_fmu):
     assert "'scipy' not found" in msg[0] and "'numpy'" not in msg[0]
     assert sys.executable in msg[0]                     # the interpreter it looked in
     assert "HELICOSIM_FMU_SITE_PACKAGES" in msg[0]      # how to point it elsewhere
+
+
+def test_ecos_cli_runs_the_rotor_without_ld_preload(rotor_fmu, tmp_path):
+    # the ecos C++ CLI (shipped in ecospy's wheel), a non-Python host; 10 steps (with fewer
+    # its progress display divides by zero: SIGFPE in ecos::run_simulation, not in the FMU)
+    spec = importlib.util.find_spec("ecospy")
+    if spec is None:
+        pytest.skip("ecospy is not installed")
+    exe = os.path.join(os.path.dirname(spec.origin), "binaries", "ecos")
+    if not os.access(exe, os.X_OK):
+        os.chmod(exe, 0o755)
+    out = subprocess.run([exe, "simulate", "--path", str(rotor_fmu), "--stopTime", "0.02",
+                          "--stepSize", "0.002", "--noParallel"], capture_output=True, text=True,
+                         env=_clean_env(), cwd=tmp_path, timeout=300)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    rows = (tmp_path / "rotor.csv").read_text().splitlines()
+    header = [h.strip() for h in rows[0].split(",")]
+    col = header.index("instance::rotor.inflow_ratio[REAL]")
+    last = [float(x) for x in rows[-1].split(",")]
+    assert len(rows) == 11 and last[1] == pytest.approx(0.02) and last[col] < 0.0   # inflow through the disk
