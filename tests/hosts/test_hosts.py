@@ -136,5 +136,6 @@ def test_ecos_cli_runs_the_rotor_without_ld_preload(rotor_fmu, tmp_path):
     rows = (tmp_path / "rotor.csv").read_text().splitlines()
     header = [h.strip() for h in rows[0].split(",")]
     col = header.index("instance::rotor.inflow_ratio[REAL]")
-    last = [float(x) for x in rows[-1].split(",")]
-    assert len(rows) == 11 and last[1] == pytest.approx(0.02) and last[col] < 0.0   # inflow through the disk
+    last = rows[-1].split(",")
+    assert len(rows) == 11 and float(last[1]) == pytest.approx(0.018)   # rows t = 0 .. 9 h
+    assert float(last[col]) < 0.0   # inflow through the disk: the rotor did compute
