@@ -87,7 +87,7 @@ def _prepare_environment(resources, recorded, embedded):
             f"them (docs/fmi-tools.md).")
 
 
-def _slave_class(resources, log):
+def _slave_class(resources):
     with open(os.path.join(resources, "slavemodule.txt"), encoding="utf-8") as f:
         name = f.readline().strip()
     if resources not in sys.path:
@@ -291,7 +291,7 @@ def create(component, log_address, instance_name, resource_uri, visible, logging
         if problem:
             adapter.emit(FATAL, "logStatusFatal", problem)
             return False
-        adapter.cls = _slave_class(resources, log)
+        adapter.cls = _slave_class(resources)
         adapter.instantiate()
         return adapter
     except BaseException as exc:  # noqa: BLE001
