@@ -134,6 +134,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
     ("key=value" strings). `mcap`/`summary` override output.mcap/output.summary."""
     from helicosim_fmi import contract
 
+    from . import interface_inertia
     from .acceleration import make_acceleration
     from .contract import check_fuselage_fmu
     from .convergence import RelativeChange
@@ -185,18 +186,27 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         rotor_fmu_ = Fmu(rotor_path, role="rotor")
         fmus.append(rotor_fmu_)
         params = {"mode": "periodic", **rotor_parameters(scenario)}
+        split, split_note = interface_inertia.choose(scenario["coupling.interface_inertia"],
+                                                     rotor_fmu_, fuselage_path)
+        if split:
+            params[contract.ROTOR_INERTIA_REMOVED] = True
         used = rotor_fmu_.set_parameters(params)
         log.metadata("helicosim.rotor_parameters", {
             "set": json.dumps(sorted(used)),
             "not_in_fmu": json.dumps(sorted(k for k, v in params.items()
                                             if v is not None and k not in used))})
         rotor_fmu_.initialize(0.0)
+        inertia = interface_inertia.rotor_inertia(rotor_fmu_) if split else None
+        log.metadata("helicosim.interface_inertia", {
+            "placement": "fuselage" if split else "rotor", "note": split_note,
+            "M_rr": json.dumps(inertia.tolist() if split else None)})
         rotor = RotorPeriodic(rotor_fmu_, n, blades, omega)
         fuselage = None
         if fuselage_path is not None:
             fus_fmu = Fmu(fuselage_path, role="fuselage")
             fmus.append(fus_fmu)
-            fus_fmu.set_parameters({"mode": "periodic", "omega": omega, "harmonics": n})
+            fus_fmu.set_parameters({"mode": "periodic", "omega": omega, "harmonics": n,
+                                    **(interface_inertia.fuselage_parameters(inertia) if split else {})})
             fus_fmu.initialize(0.0)
             fuselage = FuselagePeriodic(fus_fmu, n, omega)
 
@@ -216,6 +226,9 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             RelativeChange(tol), scenario["coupling.max_iterations"],
             callback=on_iteration, should_stop=should_stop, harmonic_mask=mask)
         result = scheme.run()
+        if split and result.hub_loads is not None:     # the physical hub loads for the results
+            result.hub_loads = interface_inertia.physical_hub_loads(
+                result.hub_loads, rotor.last_input, inertia, omega, mask)
 
         summary_data = build_summary(result)
         if result.status != "interrupted":

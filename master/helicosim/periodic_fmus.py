@@ -33,9 +33,11 @@ class PeriodicFmu:
         self._in = fmu.real_group(inputs)
         self._out = fmu.real_group(outputs)
         self.calls = 0
+        self.last_input = None      # the input coefficients of the last step
 
     def step(self, coefficients: np.ndarray) -> np.ndarray:
         self._in.set(coefficients)
+        self.last_input = np.array(coefficients, dtype=float)
         self.fmu.do_step(self.t, self.period)
         self.t += self.period
         self.calls += 1

@@ -54,6 +54,12 @@ MASTER_KEYS: tuple[Key, ...] = (
         "`blade-passage`: keep only the mean and multiples of N_b per rev in the exchanged "
         "junction motion and hub loads (exact for identical blades); `none`: keep all harmonics",
         choices=("blade-passage", "none")),
+    Key("coupling.interface_inertia", "string", "", "rotor",
+        "where the rotor's rigid-body inertia about the hub centre (M_rr) sits: `rotor`: in the "
+        "rotor's hub loads; `fuselage`: a lumped mass at the fuselage's junction, removed from the "
+        "exchanged hub loads (same coupled equations, no added-mass instability; "
+        "docs/interface-inertia.md); falls back to `rotor` when an FMU lacks the variables",
+        choices=("rotor", "fuselage")),
     # [output]
     Key("output.mcap", "path", "", None, "MCAP log (relative to the scenario)",
         default_doc="results/<scenario stem>.mcap (relative to the current directory)"),

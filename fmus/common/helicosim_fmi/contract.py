@@ -108,3 +108,36 @@ def station_variables(station: str) -> list[str]:
     for a in STATION_PERIODIC:
         names += slot_names(station_periodic(station, a))
     return names
+
+
+# -- interface inertia (docs/interface-inertia.md) ----------------------------------------
+# The rotor's rigid-body inertia about the hub centre in R0, M_rr (6x6, symmetric, JUNCTION
+# order), as its 21 upper-triangle entries <a>_<b>: rotor FMU outputs rotor.inertia.<a>_<b>
+# (optional), fuselage FMU parameters junction.mass.<a>_<b> (optional: a lumped mass at the
+# junction, default 0). With the rotor parameter hub.inertia_removed = true the rotor's hub
+# loads exclude the rigid-body term -M_rr a_junction, which the fuselage then carries.
+INERTIA_PAIRS = tuple((a, b) for i, a in enumerate(JUNCTION) for b in JUNCTION[i:])
+ROTOR_INERTIA_REMOVED = "hub.inertia_removed"
+
+
+def rotor_inertia_names() -> list[str]:
+    return [f"rotor.inertia.{a}_{b}" for a, b in INERTIA_PAIRS]
+
+
+def junction_mass_names() -> list[str]:
+    return [f"junction.mass.{a}_{b}" for a, b in INERTIA_PAIRS]
+
+
+def inertia_entries(matrix) -> list[float]:
+    """The 21 upper-triangle entries of a symmetric 6x6 matrix, INERTIA_PAIRS order."""
+    return [float(matrix[JUNCTION.index(a)][JUNCTION.index(b)]) for a, b in INERTIA_PAIRS]
+
+
+def inertia_matrix(entries):
+    """The symmetric 6x6 matrix (numpy) of 21 upper-triangle entries, INERTIA_PAIRS order."""
+    import numpy as np
+    out = np.zeros((6, 6))
+    for (a, b), v in zip(INERTIA_PAIRS, entries):
+        i, j = JUNCTION.index(a), JUNCTION.index(b)
+        out[i, j] = out[j, i] = float(v)
+    return out

@@ -71,6 +71,8 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
         }
         self._periodic = None
         self._integrator = None
+        self.junction_mass = np.zeros((6, 6))     # lumped junction mass (docs/interface-inertia.md)
+        self._applied_mass = np.zeros((6, 6))
 
         setters = {"mode": self._set_mode, "omega": self._set_omega, "harmonics": self._set_harmonics}
         for name, (typ, description) in contract.FUSELAGE_PARAMETERS.items():
@@ -102,7 +104,32 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
                 self._register_array(f"station.{s}.acc.{c}", "out_st", (si, a), Fmi2Causality.output,
                                      "station acceleration [m/s^2]")
 
+        self._register_junction_mass()
+
     # ------------------------------------------------------------------ variables
+    def _register_junction_mass(self):
+        """junction.mass.<a>_<b>: a lumped 6x6 mass at the junction, default 0 (the rotor's
+        rigid-body inertia when the master moves it to the structure side)."""
+        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.junction_mass_names()):
+            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
+
+            def setter(v, i=i, j=j):
+                self.junction_mass[i, j] = self.junction_mass[j, i] = float(v)
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
+                description="lumped junction mass, R0 [kg, kg m, kg m^2]",
+                getter=lambda i=i, j=j: float(self.junction_mass[i, j]), setter=setter))
+
+    def _apply_junction_mass(self):
+        if not np.array_equal(self._applied_mass, self.junction_mass):
+            if not np.all(np.isfinite(self.junction_mass)):
+                self._fail("parameter junction.mass.* must be finite")
+            self.model.set_junction_mass(self.junction_mass)
+            self._applied_mass = self.junction_mass.copy()
+            self._periodic = None
+            if self._integrator is not None:
+                self._integrator._solvers.clear()
+
     def _register_array(self, name, slot, idx, causality, description):
         def getter(slot=slot, idx=idx):
             return float(self._s[slot][idx])
@@ -138,6 +165,7 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
     def _step(self, current_time: float, step_size: float) -> None:
         # (slave_state.GuardedStep.do_step: errors are logged, the step fails, nothing raises)
         self._check_parameters()
+        self._apply_junction_mass()
         if self.mode == "periodic":
             self._step_periodic(current_time + step_size)
         else:
@@ -185,10 +213,13 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
     # parameters below; the solvers' factorizations are pure functions of the parameters
     # and are kept.
     def _extra_state(self):
-        return {"mode": self.mode, "omega": self.omega, "harmonics": self.harmonics}
+        return {"mode": self.mode, "omega": self.omega, "harmonics": self.harmonics,
+                "junction_mass": self.junction_mass.copy()}
 
     def _restore_extra(self, extra) -> None:
         self.mode, self.omega, self.harmonics = extra["mode"], extra["omega"], extra["harmonics"]
+        if "junction_mass" in extra:
+            self.junction_mass = extra["junction_mass"].copy()
         if self._integrator is not None:      # re-sync the Newmark integrator with `_s`
             if self._s["integrator"] is None:
                 self._integrator = None

@@ -181,6 +181,7 @@ class FuselageModel:
             self.trim_gains = (3 * wt**2, 3 * wt, wt**3)     # k_p, k_d, k_i: triple pole at -wt
         self._modal_lowrank = None
         self._static_solver = None
+        self.M_junction = sp.csc_matrix((self.n, self.n))     # lumped junction mass (set_junction_mass)
         self._check_singular()
         if d.model == "modal" and d.ratio > 0:
             self._setup_modal_damping()
@@ -405,12 +406,30 @@ class FuselageModel:
             return None, None
         return np.hstack(us), np.diag(np.concatenate(ss))
 
+    def set_junction_mass(self, mass6: np.ndarray) -> None:
+        """A lumped 6x6 mass at the junction (x..rz, R0), e.g. the rotor's rigid-body inertia
+        moved to the structure side (docs/interface-inertia.md). It adds B mass6 B^T to the
+        inertia of the dynamic stiffness and of the Newmark march only: the rigid-body modes R,
+        the trim controller, the inertia relief of the mean load and the damping (Rayleigh,
+        modal) stay those of the airframe alone, so the coupled equations are exactly those of
+        the rotor carrying the same inertia in its hub loads."""
+        mass6 = np.asarray(mass6, dtype=float)
+        if mass6.shape != (6, 6) or not np.all(np.isfinite(mass6)):
+            raise ValueError("the junction mass must be a finite 6x6 matrix")
+        b = sp.csc_matrix(self.B)
+        self.M_junction = (b @ sp.csc_matrix(0.5 * (mass6 + mass6.T)) @ b.T).tocsc()
+        self._inertia = (self.M + self.M_junction).tocsc() if self.M_junction.nnz else None
+
+    def inertia(self):
+        """The mass matrix that multiplies the acceleration: M + the lumped junction mass."""
+        return self.M if getattr(self, "_inertia", None) is None else self._inertia
+
     def dynamic_solver(self, w: float) -> LowRankSolver | object:
         """Solver of the harmonic problem at circular frequency w:
         (K - w^2 M + i w C) U = F (+ trim and modal-damping terms); w = 0: static."""
         if w == 0:
             return self.static_solver()
-        a = (self.K - w**2 * self.M + 1j * w * self.C).tocsc()
+        a = (self.K - w**2 * self.inertia() + 1j * w * self.C).tocsc()
         s_trim = None
         if self.free_free:
             kp, kd, ki = self.trim_gains

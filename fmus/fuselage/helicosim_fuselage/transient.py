@@ -41,7 +41,7 @@ class NewmarkIntegrator:
             if len(self._solvers) >= 4:          # variable step sizes: keep the newest few
                 self._solvers.pop(next(iter(self._solvers)))
             m = self.model
-            a = (m.K + (4.0 / h**2) * m.M + (2.0 / h) * m.C).tocsc()
+            a = (m.K + (4.0 / h**2) * m.inertia() + (2.0 / h) * m.C).tocsc()
             s_trim = None
             if m.free_free:
                 kp, kd, ki = m.trim_gains
@@ -68,10 +68,11 @@ class NewmarkIntegrator:
         carry mass (massless DOFs have no acceleration of their own)."""
         m = self.model
         r = f - self._internal_force(self.u, self.v)
-        md = np.abs(m.M.diagonal()) > 0
+        mi = m.inertia()
+        md = np.abs(mi.diagonal()) > 0
         a = np.zeros(m.n)
         if np.any(md):
-            mm = m.M[md][:, md].tocsc()
+            mm = mi[md][:, md].tocsc()
             try:
                 a[md] = spla.splu(mm).solve(r[md])
             except RuntimeError:
@@ -85,7 +86,7 @@ class NewmarkIntegrator:
             self.start(f)
         m = self.model
         u, v, a = self.u, self.v, self.a
-        rhs = f + m.M @ ((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
+        rhs = f + m.inertia() @ ((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
         if m.free_free:
             kp, kd, ki = m.trim_gains
             mr = m.M @ m.R

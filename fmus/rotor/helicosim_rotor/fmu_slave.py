@@ -26,6 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, slave_state
+from .hub_inertia import model_inertia
 from .kinematics import HubMotion
 from .parameters import KEYS, start_values, validate
 from .rotor import RotorModel
@@ -58,6 +59,8 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             "blade": np.zeros((MAX_BLADES, len(OBSERVABLES))),
             "scalars": {key: 0.0 for _, key in SCALARS},
             "newton_iterations": 0, "converged": False,
+            "inertia": np.zeros((6, 6)),        # M_rr (hub_inertia.py), set at initialization
+            "inertia_removed": False,           # hub loads without -M_rr a_junction
         }
         self._model = None
         self._model_state = None            # a restored model state waiting for the model
@@ -118,6 +121,25 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         self.register_variable(Boolean("periodic.converged", causality=O, initial=Fmi2Initial.exact,
                                        variability=Fmi2Variability.discrete,
                                        start=False, getter=lambda: bool(s["converged"])))
+        self._register_inertia()
+
+    def _register_inertia(self):
+        """rotor.inertia.<a>_<b> outputs and the hub.inertia_removed parameter
+        (docs/interface-inertia.md)."""
+        s = self._s
+        self.register_variable(Boolean(
+            contract.ROTOR_INERTIA_REMOVED, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=False,
+            description="true: the hub loads exclude the rotor's rigid-body inertia term -M_rr a_junction "
+                        "(the fuselage carries M_rr at the junction)",
+            getter=lambda: bool(s["inertia_removed"]),
+            setter=lambda v: s.__setitem__("inertia_removed", bool(v))))
+        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_inertia_names()):
+            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
+                description="rigid-body inertia of the undeformed rotor about the hub centre, R0 [kg, kg m, kg m^2]",
+                getter=lambda i=i, j=j: float(s["inertia"][i, j])))
 
     # -- FMI calls --------------------------------------------------------------------
     # No exception may leave a slave method (slave_state.GuardedStep): errors are logged
@@ -140,6 +162,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             if s["mode"] not in contract.MODES:
                 raise InputError("rotor FMU", "mode", f"must be 'periodic' or 'transient', got {s['mode']!r}")
             self._model = RotorModel(self._parameters())
+            s["inertia"] = model_inertia(self._model)
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None
@@ -167,7 +190,10 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         s["scalars"]["residual"] = float(sol.step_history[-1]) if sol.step_history else 0.0
         if not sol.success:
             self._fail(f"periodic rotor response: {sol.message}")
-        s["hub_periodic"][:] = fourier.pack(sol.hub_loads)
+        loads = sol.hub_loads
+        if s["inertia_removed"]:        # + M_rr a_junction: the term the fuselage carries
+            loads = loads + s["inertia"] @ fourier.derivative(fourier.unpack(s["j_periodic"], m.N), m.omega, 2)
+        s["hub_periodic"][:] = fourier.pack(loads)
         s["blade_periodic"][:] = 0.0
         s["blade_periodic"][:m.nb] = fourier.pack(sol.blades)
         sc = s["scalars"]
@@ -188,7 +214,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         out = m.transient_outputs(hub)
         if not np.all(np.isfinite(out["loads"])):
             self._fail(f"transient rotor response diverged at t={t + h:.6g} s")
-        s["hub"][:] = out["loads"]
+        s["hub"][:] = out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
         s["blade"][:] = 0.0
         for i, q in enumerate(OBSERVABLES):
             s["blade"][: m.nb, i] = out["observables"][q]

@@ -1,0 +1,65 @@
+"""The rotor's rigid-body inertia on the structure side (docs/interface-inertia.md).
+
+`coupling.interface_inertia = "fuselage"`: the master reads M_rr (the rotor's 6x6
+rigid-body inertia about the hub centre, rotor outputs rotor.inertia.<a>_<b>) after the
+rotor's initialization, sets it as the fuselage's lumped junction mass (parameters
+junction.mass.<a>_<b>) before the fuselage's, and sets the rotor's hub.inertia_removed, so
+the rotor's hub loads exclude -M_rr a_junction. The coupled equations are the same; only
+the partition map changes (its large eigenvalues, the added-mass instability, go).
+`"rotor"` (the default) leaves the inertia in the rotor's hub loads. A rotor or fuselage
+FMU without the variables falls back to "rotor", with a note in the log.
+
+The exchanged hub loads are then not the physical ones: `physical_hub_loads` restores
+F_hub = F_exchanged - M_rr a_junction (of the rotor's own junction input) for the results.
+The master reaches the models only through FMI.
+"""
+from __future__ import annotations
+
+import numpy as np
+from helicosim_fmi import contract, fourier
+
+from .fmu import Fmu
+
+CHOICES = ("rotor", "fuselage")
+
+
+def _fuselage_variables(fuselage_path) -> set[str]:
+    from fmpy import read_model_description
+    md = read_model_description(str(fuselage_path), validate=False)
+    return {v.name for v in md.modelVariables}
+
+
+def choose(requested: str, rotor: Fmu, fuselage_path) -> tuple[bool, str]:
+    """(split, note): whether the inertia moves to the fuselage, and why (for the log)."""
+    if requested != "fuselage" or fuselage_path is None:
+        return False, "rotor: the hub loads carry the rotor's rigid-body inertia"
+    missing = [n for n in contract.rotor_inertia_names() + [contract.ROTOR_INERTIA_REMOVED]
+               if not rotor.has(n)]
+    if missing:
+        return False, (f"fell back to 'rotor': the rotor FMU lacks {missing[0]} "
+                       f"({len(missing)} interface-inertia variables missing)")
+    have = _fuselage_variables(fuselage_path)
+    missing = [n for n in contract.junction_mass_names() if n not in have]
+    if missing:
+        return False, (f"fell back to 'rotor': the fuselage FMU lacks {missing[0]} "
+                       f"({len(missing)} junction-mass parameters missing)")
+    return True, "fuselage: the rotor's rigid-body inertia is a lumped mass at the junction"
+
+
+def rotor_inertia(rotor: Fmu) -> np.ndarray:
+    """M_rr (6, 6) from the initialized rotor FMU's outputs."""
+    return contract.inertia_matrix([rotor.get(n) for n in contract.rotor_inertia_names()])
+
+
+def fuselage_parameters(inertia: np.ndarray) -> dict[str, float]:
+    return dict(zip(contract.junction_mass_names(), contract.inertia_entries(inertia)))
+
+
+def physical_hub_loads(exchanged: np.ndarray, junction: np.ndarray, inertia: np.ndarray, omega: float,
+                       mask: np.ndarray | None = None) -> np.ndarray:
+    """F_hub = F_exchanged - M_rr a_junction, coefficients (6, 2N+1); `junction` is the
+    rotor's junction input of the same evaluation, `mask` the coupling's harmonic filter."""
+    correction = inertia @ fourier.derivative(junction, omega, 2)
+    if mask is not None:
+        correction = correction * mask
+    return exchanged - correction
