@@ -189,7 +189,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         split, split_note = interface_inertia.choose(scenario["coupling.interface_inertia"],
                                                      rotor_fmu_, fuselage_path)
         if split:
-            params[contract.ROTOR_INERTIA_REMOVED] = True
+            params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
         used = rotor_fmu_.set_parameters(params)
         log.metadata("helicosim.rotor_parameters", {
             "set": json.dumps(sorted(used)),
@@ -198,7 +198,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         rotor_fmu_.initialize(0.0)
         inertia = interface_inertia.rotor_inertia(rotor_fmu_) if split else None
         log.metadata("helicosim.interface_inertia", {
-            "placement": "fuselage" if split else "rotor", "note": split_note,
+            "placement": scenario["coupling.interface_inertia"] if split else "rotor", "note": split_note,
             "M_rr": json.dumps(inertia.tolist() if split else None)})
         rotor = RotorPeriodic(rotor_fmu_, n, blades, omega)
         fuselage = None

@@ -81,6 +81,11 @@ def fuselage_table_markdown() -> str:
         (f"optional, per station s: `station.<s>.acc.<a>`, a in {' '.join(c.STATION_AXES)}; "
          f"`{c.station_periodic('<s>', '<p>')}` {coef}, p in {' '.join(c.STATION_PERIODIC)}",
          "Real", "output", sig, "station acceleration [m/s^2]; all of a station's or none"),
+        (f"optional: `junction.mass.<a>_<b>`, the {len(c.INERTIA_PAIRS)} pairs a <= b of "
+         f"{' '.join(c.JUNCTION)}", "Real", "parameter", par,
+         "lumped 6x6 junction mass (the rotor's inertia moved to the structure side, "
+         "[interface-inertia.md](interface-inertia.md)); without them the master keeps the "
+         "inertia in the rotor's hub loads [kg, kg m, kg m^2]"),
     ]
     lines = ["| variables | type | causality | variability | meaning [unit] |", "|---|---|---|---|---|"]
     lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in rows]

@@ -20,7 +20,7 @@ from helicosim_fmi import contract, fourier
 
 from .fmu import Fmu
 
-CHOICES = ("rotor", "fuselage")
+CHOICES = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")
 
 
 def _fuselage_variables(fuselage_path) -> set[str]:
@@ -31,10 +31,12 @@ def _fuselage_variables(fuselage_path) -> set[str]:
 
 def choose(requested: str, rotor: Fmu, fuselage_path) -> tuple[bool, str]:
     """(split, note): whether the inertia moves to the fuselage, and why (for the log)."""
-    if requested != "fuselage" or fuselage_path is None:
+    if not requested.startswith("fuselage") or fuselage_path is None:
         return False, "rotor: the hub loads carry the rotor's rigid-body inertia"
-    missing = [n for n in contract.rotor_inertia_names() + [contract.ROTOR_INERTIA_REMOVED]
-               if not rotor.has(n)]
+    needed = contract.rotor_inertia_names() + [contract.ROTOR_INERTIA_REMOVED]
+    if requested != "fuselage":
+        needed.append(contract.ROTOR_INERTIA_MODEL)
+    missing = [n for n in needed if not rotor.has(n)]
     if missing:
         return False, (f"fell back to 'rotor': the rotor FMU lacks {missing[0]} "
                        f"({len(missing)} interface-inertia variables missing)")
@@ -43,7 +45,15 @@ def choose(requested: str, rotor: Fmu, fuselage_path) -> tuple[bool, str]:
     if missing:
         return False, (f"fell back to 'rotor': the fuselage FMU lacks {missing[0]} "
                        f"({len(missing)} junction-mass parameters missing)")
-    return True, "fuselage: the rotor's rigid-body inertia is a lumped mass at the junction"
+    return True, f"{requested}: the rotor's inertia is a lumped mass at the junction"
+
+
+def rotor_parameters(requested: str) -> dict:
+    """The rotor FMU parameters of a split (`choose` said yes)."""
+    out = {contract.ROTOR_INERTIA_REMOVED: True}
+    if requested != "fuselage":
+        out[contract.ROTOR_INERTIA_MODEL] = requested[len("fuselage-"):]
+    return out
 
 
 def rotor_inertia(rotor: Fmu) -> np.ndarray:

@@ -59,7 +59,7 @@ MASTER_KEYS: tuple[Key, ...] = (
         "rotor's hub loads; `fuselage`: a lumped mass at the fuselage's junction, removed from the "
         "exchanged hub loads (same coupled equations, no added-mass instability; "
         "docs/interface-inertia.md); falls back to `rotor` when an FMU lacks the variables",
-        choices=("rotor", "fuselage")),
+        choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")),
     # [output]
     Key("output.mcap", "path", "", None, "MCAP log (relative to the scenario)",
         default_doc="results/<scenario stem>.mcap (relative to the current directory)"),

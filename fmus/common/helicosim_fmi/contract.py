@@ -118,6 +118,8 @@ def station_variables(station: str) -> list[str]:
 # loads exclude the rigid-body term -M_rr a_junction, which the fuselage then carries.
 INERTIA_PAIRS = tuple((a, b) for i, a in enumerate(JUNCTION) for b in JUNCTION[i:])
 ROTOR_INERTIA_REMOVED = "hub.inertia_removed"
+ROTOR_INERTIA_MODEL = "hub.inertia_model"      # optional rotor parameter: which inertia
+ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous")
 
 
 def rotor_inertia_names() -> list[str]:

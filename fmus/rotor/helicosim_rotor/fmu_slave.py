@@ -26,7 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, slave_state
-from .hub_inertia import model_inertia
+from .hub_inertia import effective_inertia, model_inertia
 from .kinematics import HubMotion
 from .parameters import KEYS, start_values, validate
 from .rotor import RotorModel
@@ -61,6 +61,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             "newton_iterations": 0, "converged": False,
             "inertia": np.zeros((6, 6)),        # M_rr (hub_inertia.py), set at initialization
             "inertia_removed": False,           # hub loads without -M_rr a_junction
+            "inertia_model": "rigid-body",      # which inertia: hub_inertia.py
         }
         self._model = None
         self._model_state = None            # a restored model state waiting for the model
@@ -134,6 +135,13 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
                         "(the fuselage carries M_rr at the junction)",
             getter=lambda: bool(s["inertia_removed"]),
             setter=lambda v: s.__setitem__("inertia_removed", bool(v))))
+        self.register_variable(String(
+            contract.ROTOR_INERTIA_MODEL, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start="rigid-body",
+            description="the inertia of rotor.inertia.* (and removed with hub.inertia_removed): "
+                        "'rigid-body' (undeformed rotor, M_rr), 'blade-passage' (the blades' "
+                        "dynamic inertia at N_b Omega) or 'instantaneous' (at infinite frequency)",
+            getter=lambda: s["inertia_model"], setter=lambda v: s.__setitem__("inertia_model", str(v))))
         for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_inertia_names()):
             i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
             self.register_variable(Real(
@@ -162,7 +170,13 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             if s["mode"] not in contract.MODES:
                 raise InputError("rotor FMU", "mode", f"must be 'periodic' or 'transient', got {s['mode']!r}")
             self._model = RotorModel(self._parameters())
-            s["inertia"] = model_inertia(self._model)
+            if s["inertia_model"] not in contract.ROTOR_INERTIA_MODELS:
+                raise InputError("rotor FMU", contract.ROTOR_INERTIA_MODEL,
+                                 f"must be one of {', '.join(contract.ROTOR_INERTIA_MODELS)}, "
+                                 f"got {s['inertia_model']!r}")
+            kind, mdl = s["inertia_model"], self._model
+            s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
+                            effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None

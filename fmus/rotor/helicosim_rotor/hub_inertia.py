@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import skew
+from .kinematics import HubMotion, skew
 
 
 def blade_mass_distribution(blade, mean_pitch: float = 0.0):
@@ -99,3 +99,62 @@ def model_inertia(model) -> np.ndarray:
         tw, _ = model.blade.st.sections.twist(np.array(c.theta0_station * model.R))
         pitch = c.theta0 - float(tw)
     return rotor_inertia(model.blade, model.nb, pitch)
+
+
+
+def effective_inertia(model, frequency: float | None = None, samples: int | None = None) -> np.ndarray:
+    """The rotor's inertia about the hub centre as the hub feels it at circular frequency
+    `frequency` (R0, real 6x6): M_rr minus what the blades' own DOFs take up,
+
+        M_eff(w) = M_rr - sum_k D_k (M_bb - K_bb / w^2)^-1 C_k,
+
+    for blade k linearized at q = 0 (the undeformed blades, rotating): M_bb = dR/dqdd, K_bb =
+    dR/dq (elastic and centrifugal stiffness, complex step), C_k = dR/d[a; alpha] (the hub
+    accelerations' inertial forces on its DOFs) and D_k = -d(hub loads)/dqdd_k. The blades'
+    damping and Coriolis coupling and the frequency shift of the rotating frame (a fixed-frame
+    in-plane motion at w is seen at w +- Omega on the blades) are left out: this is the
+    known, fixed-frame approximation of the rotor's inertia (the split is exact whatever
+    the matrix). w = None: the instantaneous (infinite-frequency) inertia, K_bb left out. A
+    hinged or soft blade moves relative to the hub instead of following it (a uniform
+    flap-hinged blade carries only 1/4 of its mass in a sudden vertical hub motion), so above
+    the blade frequencies M_eff is much smaller than M_rr. The inertial terms are linear in
+    the accelerations at q = 0, so differences of unit accelerations are exact. Averaged
+    over `samples` azimuths in 1/N_b rev (default 1 for N_b >= 3, whose sum does not depend
+    on the azimuth, else 8)."""
+    from . import complex_step
+    if samples is None:
+        samples = 1 if model.nb >= 3 else 8
+    blade, nb = model.blade, model.nb
+    n = blade.ndof
+    M = model_inertia(model)
+    if n == 0:
+        return M
+    z = np.zeros((nb, n))
+    out = np.zeros((6, 6))
+    period = 2.0 * np.pi / (model.omega * nb)
+    for t in np.arange(samples) * period / samples:
+        def env_for(acc6):
+            hub = HubMotion(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), acc6[:3], acc6[3:])
+            return model.environment(np.asarray(t), hub, 0.0)
+
+        env0 = env_for(np.zeros(6))
+        R0, _ = blade.residual(z, z, z, env0)
+        L0 = model._loads_R0(z, z, z, env0)
+        C = np.stack([blade.residual(z, z, z, env_for(e))[0] - R0 for e in np.eye(6)], -1)  # (nb, n, 6)
+        Mbb = np.zeros((nb, n, n))
+        D = np.zeros((nb, 6, n))
+        for j in range(n):
+            qdd = z.copy()
+            qdd[:, j] = 1.0
+            Mbb[:, :, j] = blade.residual(z, z, qdd, env0)[0] - R0
+            for k in range(nb):
+                qk = z.copy()
+                qk[k, j] = 1.0
+                D[k, :, j] = -(model._loads_R0(z, z, qk, env0) - L0)
+        A = Mbb
+        if frequency is not None:
+            Kbb = complex_step.columns(lambda e: blade.residual(z + e, z, z, env0)[0], n)
+            A = Mbb - Kbb / float(frequency) ** 2
+        out += M - sum(D[k] @ np.linalg.solve(A[k], C[k]) for k in range(nb))
+    out /= samples
+    return 0.5 * (out + out.T)
