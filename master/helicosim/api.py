@@ -182,6 +182,10 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             meta["fmu.fuselage.path"] = str(fuselage_path)
             meta["fmu.fuselage.sha256"] = sha256_file(fuselage_path)
         log.metadata("helicosim", meta)
+        if scenario["coupling.mode"] == "transient":
+            from .transient_coupling import run_scenario
+            return run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_stop,
+                                mcap_path, summary_path, t_start, t_build)
 
         rotor_fmu_ = Fmu(rotor_path, role="rotor")
         fmus.append(rotor_fmu_)

@@ -57,6 +57,14 @@ class _Interrupt:
 # --------------------------------------------------------------------------- run
 
 def _show_progress(event: str, data: dict) -> None:
+    if event == "transient-start":
+        display.console.print(f"transient coupling: {data['revolutions']} revolutions, "
+                              f"{data['steps_per_rev']} steps/rev, {data['order']}, "
+                              f"{data['iterations']} pass(es)/step, inertia: {data['interface_inertia']}")
+        return
+    if event == "transient-revolution":
+        display.console.print(f"  revolution {data['revolution']}: mean Fz {data['Fz']:.6g} N")
+        return
     if event == "start":
         display.console.print(f"partition iteration: {data['configuration']}, "
                               f"{data['acceleration']} acceleration, tolerance "

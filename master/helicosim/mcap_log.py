@@ -67,6 +67,9 @@ SCHEMAS = {
     "/fuselage/junction": ("helicosim.Junction", _obj(
         {"psi": _NUM, "disp": _triple(JUNCTION), "vel": _triple(JUNCTION), "acc": _triple(JUNCTION)},
         title="junction motion in R0: m, rad and their time derivatives")),
+    "/rotor/azimuth": ("helicosim.Azimuth", _obj(
+        {"step": {"type": "integer"}, "azimuth": _NUMNULL},
+        title="transient: blade 1 azimuth psi (rad, in [0, 2 pi)) at each coupling step")),
 }
 
 
@@ -155,6 +158,19 @@ class RunLog:
                     "disp": {c: _finite(d[i, j]) for i, c in enumerate(JUNCTION)},
                     "vel": {c: _finite(v[i, j]) for i, c in enumerate(JUNCTION)},
                     "acc": {c: _finite(a[i, j]) for i, c in enumerate(JUNCTION)}})
+
+    def transient_step(self, k: int, t: float, hub, junction, azimuth: float | None) -> None:
+        """One coupling step of a transient run (coupling.mode = transient): hub loads (6,),
+        junction disp/vel/acc (3, 6) and the azimuth at time t; psi = the azimuth."""
+        psi = _finite(azimuth)
+        self._write("/rotor/azimuth", t, {"step": int(k), "azimuth": psi})
+        msg = {"psi": psi if psi is not None else 0.0}
+        msg.update({c: _finite(hub[i]) for i, c in enumerate(HUB_LOADS)})
+        self._write("/rotor/hub_loads", t, msg)
+        self._write("/fuselage/junction", t, {
+            "psi": msg["psi"],
+            **{kind: {c: _finite(junction[j][i]) for i, c in enumerate(JUNCTION)}
+               for j, kind in enumerate(("disp", "vel", "acc"))}})
 
     def close(self) -> None:
         if self._closed:

@@ -60,6 +60,23 @@ MASTER_KEYS: tuple[Key, ...] = (
         "exchanged hub loads (same coupled equations, no added-mass instability; "
         "docs/interface-inertia.md); falls back to `rotor` when an FMU lacks the variables",
         choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")),
+    Key("coupling.mode", "string", "", "periodic",
+        "`periodic`: the partition iteration on one period (paper section 3); `transient`: "
+        "both FMUs marched in time at a fixed step ([transient] keys, docs/interface-inertia.md)",
+        choices=("periodic", "transient")),
+    # [transient]
+    Key("transient.revolutions", "integer", "", 10, "rotor revolutions marched (coupling.mode = transient)",
+        check=at_least(1)),
+    Key("transient.steps_per_rev", "integer", "", 64,
+        "coupling steps per revolution (the FMUs exchange the junction motion and hub loads once per step)",
+        check=at_least(4)),
+    Key("transient.order", "string", "", "gauss-seidel",
+        "`jacobi`: both FMUs step with the other's outputs at the step start; `gauss-seidel`: "
+        "the rotor first, then the fuselage with the rotor's new hub loads",
+        choices=("jacobi", "gauss-seidel")),
+    Key("transient.iterations", "integer", "", 1,
+        "passes per step, each after rolling both FMUs back to the step start (FMU state); 1 = explicit",
+        check=at_least(1)),
     # [output]
     Key("output.mcap", "path", "", None, "MCAP log (relative to the scenario)",
         default_doc="results/<scenario stem>.mcap (relative to the current directory)"),
@@ -94,6 +111,17 @@ def _rule_fuselage(values, err, purpose):
             err("fuselage", "give fuselage.airframe or fuselage.fmu, not both")
 
 
+def _rule_transient(values, err, purpose):
+    if values["coupling.mode"] != "transient":
+        return
+    if values["configuration"] != "coupled":
+        err("coupling.mode", "'transient' couples the rotor and the fuselage: it needs configuration = 'coupled'")
+    n = values.get("solver.harmonics")
+    if isinstance(n, int) and values["transient.steps_per_rev"] < 2 * n + 1:
+        err("transient.steps_per_rev", f"must be >= 2 solver.harmonics + 1 = {2 * n + 1} "
+            "(the last revolution's harmonics are taken from the steps)")
+
+
 def _rule_harmonics(values, err, purpose):
     # the exchange must carry the N_b/rev hub loads and the (N_b +- 1)/rev blade harmonics
     # that feed them (the rotor itself runs with any N)
@@ -103,7 +131,7 @@ def _rule_harmonics(values, err, purpose):
             f"at most {hmax} harmonics exist, so at most {(hmax - 1) // 2} blades")
 
 
-PURPOSE_RULES: list[Callable] = [_rule_harmonics, _rule_fuselage]
+PURPOSE_RULES: list[Callable] = [_rule_harmonics, _rule_fuselage, _rule_transient]
 
 
 # --------------------------------------------------------------------------- data object

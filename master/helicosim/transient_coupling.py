@@ -19,6 +19,7 @@ models only through FMI.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from helicosim_fmi import contract
@@ -59,13 +60,15 @@ class _State:
 
 def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-seidel",
           iterations: int = 1, inertia: np.ndarray | None = None, t0: float = 0.0,
-          events=None, limit: float = 1e12) -> TransientResult:
+          events=None, limit: float = 1e12, on_step=None, should_stop=None) -> TransientResult:
     """March `steps` fixed steps of size h; both FMUs initialized in mode "transient".
 
     inertia: the M_rr moved to the fuselage (None: no split), used to report the physical
     hub loads F_hub = F_exchanged - M_rr a_junction. events: [(time, callable(t))], called
     before the first step at or after `time` (e.g. a control step). A run whose hub loads
-    or junction motion exceed `limit` (or are not finite) stops as diverged."""
+    or junction motion exceed `limit` (or are not finite) stops as diverged.
+    on_step(k, t, hub (6,), junction (3, 6), azimuth) after every step; should_stop() true
+    stops the march (result.extra["interrupted"])."""
     if order not in ORDERS:
         raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
     jnames = [f"junction.{k}.{c}" for k in contract.JUNCTION_KINDS for c in contract.JUNCTION]
@@ -90,6 +93,9 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
 
     for k in range(steps):
         t = ts[k]
+        if should_stop is not None and should_stop():
+            result.extra["interrupted"] = True
+            break
         while pending and pending[0][0] <= t + 1e-12 * h:
             pending.pop(0)[1](t)
         if states:
@@ -120,8 +126,131 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
         if has_az:
             az[k + 1] = rotor.get("rotor.azimuth")
         result.completed = k + 1
+        if on_step is not None:
+            on_step(k + 1, ts[k + 1], hub[k + 1], junc[k + 1], az[k + 1])
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(j))) or max(np.max(np.abs(f)), np.max(np.abs(j))) > limit:
             result.diverged = True
             result.message = f"diverged at step {k + 1} (t = {ts[k + 1]:.6g} s)"
             break
     return result
+
+
+def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_stop, mcap_path,
+                 summary_path, t_start, t_build):
+    """`helicosim.run` of a scenario with coupling.mode = "transient" (called from api.run,
+    which closes `fmus` and the log's status on failure): both FMUs in mode "transient",
+    `transient.revolutions` revolutions of `transient.steps_per_rev` fixed steps in
+    `transient.order`, every step logged to the MCAP file (/rotor/hub_loads,
+    /fuselage/junction, /rotor/azimuth), and the last revolution's harmonics as the
+    result (summary JSON: the periodic run's keys plus "transient"). The rotor's inertia
+    placement is coupling.interface_inertia's. A diverged march is "not-converged"."""
+    import json
+    import time
+
+    from helicosim_fmi import fourier
+
+    from . import interface_inertia
+    from .api import RunResult
+    from .coupling import CouplingResult
+    from .errors import InputError
+    from .scenario import rotor_parameters
+    from .summary import _clean, build_summary
+
+    omega = scenario["rotor.omega"]
+    n = scenario["solver.harmonics"]
+    spr = scenario["transient.steps_per_rev"]
+    revs = scenario["transient.revolutions"]
+    order = scenario["transient.order"]
+    iterations = scenario["transient.iterations"]
+    h = 2.0 * np.pi / omega / spr
+    steps = revs * spr
+
+    rotor = Fmu(rotor_path, role="rotor")
+    fmus.append(rotor)
+    params = {"mode": "transient", **rotor_parameters(scenario)}
+    split, note = interface_inertia.choose(scenario["coupling.interface_inertia"], rotor, fuselage_path)
+    if split:
+        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
+    rotor.set_parameters(params)
+    rotor.initialize(0.0)
+    inertia = interface_inertia.rotor_inertia(rotor) if split else None
+    log.metadata("helicosim.interface_inertia", {
+        "placement": scenario["coupling.interface_inertia"] if split else "rotor", "note": note,
+        "M_rr": json.dumps(inertia.tolist() if split else None)})
+    fus = Fmu(fuselage_path, role="fuselage")
+    fmus.append(fus)
+    fus.set_parameters({"mode": "transient", "omega": omega, "harmonics": n,
+                        **(interface_inertia.fuselage_parameters(inertia) if split else {})})
+    fus.initialize(0.0)
+    log.metadata("helicosim.transient", {"steps_per_rev": str(spr), "revolutions": str(revs),
+                                         "order": order, "iterations": str(iterations), "h": repr(h)})
+    emit("transient-start", {"revolutions": revs, "steps_per_rev": spr, "order": order,
+                             "iterations": iterations,
+                             "interface_inertia": scenario["coupling.interface_inertia"] if split else "rotor"})
+    fz = []
+
+    def on_step(k, t, hub, junction, azimuth):
+        log.transient_step(k, t, hub, junction, azimuth)
+        fz.append(hub[2])
+        if k % spr == 0:
+            emit("transient-revolution", {"revolution": k // spr, "Fz": float(np.mean(fz[-spr:]))})
+
+    t0 = time.perf_counter()
+    res = march(rotor, fus, h, steps, order=order, iterations=iterations, inertia=inertia,
+                on_step=on_step, should_stop=should_stop)
+    wall = time.perf_counter() - t0
+    interrupted = bool(res.extra.get("interrupted"))
+    done = res.completed == steps and not res.diverged
+    hub_c = junc_c = None
+    periodicity = None
+    if done:
+        last = slice(steps - spr, steps)          # t = (revs - 1) T + j h: psi_j = 2 pi j / spr
+        hub_c = fourier.from_samples(res.hub[last], n, axis=0)
+        junc_c = fourier.from_samples(res.junction[last, 0], n, axis=0)
+        if revs >= 2:
+            prev = fourier.from_samples(res.hub[steps - 2 * spr:steps - spr], n, axis=0)
+            periodicity = float(np.max(np.abs(hub_c - prev)) / max(np.max(np.abs(hub_c)), 1e-300))
+    if interrupted:
+        status, message = "interrupted", "interrupted by the user"
+    elif done:
+        status, message = "converged", (f"transient: {revs} revolutions of {spr} steps ({order}, "
+                                        f"{iterations} pass(es)/step); last two revolutions' hub-load "
+                                        f"harmonics differ by {periodicity if periodicity is not None else float('nan'):.3e}")
+    else:
+        status, message = "not-converged", (f"transient coupling {res.message or 'stopped'}; the step "
+                                            f"(transient.steps_per_rev = {spr}) or the order may be beyond "
+                                            f"the stability limit (docs/interface-inertia.md)")
+    result = CouplingResult(
+        success=done, status=status, message=message, nit=res.completed,
+        residual=periodicity if periodicity is not None else float("nan"),
+        residual_history=[], configuration="coupled", harmonics=n, omega=omega,
+        hub_loads=hub_c, junction=junc_c, blade={}, scalars={},
+        time_rotor=rotor.fmi_time, time_fuselage=fus.fmi_time, time_total=wall)
+    result.transient = res             # the step histories (TransientResult)
+    summary = build_summary(result)
+    summary["transient"] = _clean({
+        "steps_per_rev": spr, "revolutions": revs, "order": order, "iterations": iterations,
+        "step": h, "steps_done": res.completed, "diverged": res.diverged, "periodicity": periodicity,
+        "interface_inertia": scenario["coupling.interface_inertia"] if split else "rotor",
+        "wall_time": wall, "real_time_factor": res.completed * h / wall if wall > 0 else None})
+    if summary_path is not None and not interrupted:
+        try:
+            Path(summary_path).write_text(json.dumps(summary, indent=2) + "\n")
+        except OSError as exc:
+            raise InputError(str(scenario.path), "output.summary",
+                             f"cannot write {summary_path}: {exc.strerror or exc}") from None
+    if interrupted:
+        log.status("interrupted", "interrupted by the user")
+    elif done:
+        log.status("converged", message)
+    else:
+        log.status("not-converged", message)
+    t_all = time.perf_counter() - t_start
+    return RunResult(
+        converged=done, status=status, message=message, iterations=res.completed,
+        residual=result.residual, residual_history=[], hub_loads=hub_c, junction=junc_c, blade={},
+        scalars={}, summary=summary, mcap=mcap_path,
+        summary_path=summary_path if not interrupted else None, scenario=scenario, coupling=result,
+        timing={"build": t_build, "rotor": rotor.fmi_time, "fuselage": fus.fmi_time,
+                "master": t_all - t_build - rotor.fmi_time - fus.fmi_time, "total": t_all},
+        fmi_calls={"rotor": rotor.fmi_calls, "fuselage": fus.fmi_calls})
