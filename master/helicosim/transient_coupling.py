@@ -204,11 +204,15 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     hub_c = junc_c = None
     periodicity = None
     if done:
-        last = slice(steps - spr, steps)          # t = (revs - 1) T + j h: psi_j = 2 pi j / spr
-        hub_c = fourier.from_samples(res.hub[last], n, axis=0)
-        junc_c = fourier.from_samples(res.junction[last, 0], n, axis=0)
+        def rev(a, end):
+            # the revolution ending at step `end`, reordered to start at psi = 0 (the step
+            # end t = end h is psi = 0 mod 2 pi): psi_j = 2 pi j / spr
+            return np.roll(a[end - spr + 1:end + 1], 1, axis=0)
+
+        hub_c = fourier.from_samples(rev(res.hub, steps), n, axis=0)
+        junc_c = fourier.from_samples(rev(res.junction[:, 0], steps), n, axis=0)
         if revs >= 2:
-            prev = fourier.from_samples(res.hub[steps - 2 * spr:steps - spr], n, axis=0)
+            prev = fourier.from_samples(rev(res.hub, steps - spr), n, axis=0)
             periodicity = float(np.max(np.abs(hub_c - prev)) / max(np.max(np.abs(hub_c)), 1e-300))
     if interrupted:
         status, message = "interrupted", "interrupted by the user"

@@ -1,0 +1,139 @@
+"""Transient fixed-step coupling of the rotor and fuselage FMUs (docs/interface-inertia.md).
+
+The stability limit found (rigid blades, shaft-only airframe, hover): without the split the
+explicit coupling diverges within 8 steps (the added-mass instability, issue 10); with the
+rotor's instantaneous inertia on the fuselage, Gauss-Seidel at 64 steps/rev is stable and
+settles to the periodic answer's mean thrust. Checked against the periodic partition
+iteration of the same scenario (another method: harmonic balance, no time march).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import helicosim
+from helicosim import interface_inertia
+from helicosim.build import build_fuselage
+from helicosim.cli import main
+from helicosim.fmu import Fmu
+from helicosim.mcap_log import read_messages
+from helicosim.scenario import load_scenario, rotor_parameters
+from helicosim.transient_coupling import march
+
+REPO = Path(__file__).resolve().parents[1]
+RIGID = ["rotor.blade.model=rigid", "rotor.root.locked=lag,pitch", "rotor.root.flap_stiffness=0"]
+SCENARIO = REPO / "scenarios" / "hover-shaft-only.toml"
+SPR = 64
+
+
+def coupled(fmu_dir, rotor_fmu, placement, spr=SPR):
+    """(rotor, fuselage, M or None, h) initialized in mode transient."""
+    s = load_scenario(SCENARIO, RIGID, purpose="run")
+    fus_path = build_fuselage(Path(s["fuselage.airframe"]), fmu_dir)
+    r = Fmu(rotor_fmu, role="rotor")
+    f = Fmu(fus_path, role="fuselage")
+    params = {"mode": "transient", **rotor_parameters(s), "solver.steps_per_rev": spr}
+    split = placement != "rotor"
+    if split:
+        params.update(interface_inertia.rotor_parameters(placement))
+    r.set_parameters(params)
+    r.initialize(0.0)
+    M = interface_inertia.rotor_inertia(r) if split else None
+    f.set_parameters({"mode": "transient", "omega": s["rotor.omega"], "harmonics": 8,
+                      **(interface_inertia.fuselage_parameters(M) if split else {})})
+    f.initialize(0.0)
+    return r, f, M, 2 * np.pi / s["rotor.omega"] / spr
+
+
+@pytest.mark.parametrize("order", ["jacobi", "gauss-seidel"])
+def test_without_the_split_explicit_coupling_diverges(order, fmu_dir, rotor_fmu):
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "rotor")
+    with r, f:
+        res = march(r, f, h, 20, order=order)
+    assert res.diverged and res.completed <= 10, res.message
+
+
+def test_gauss_seidel_with_the_instantaneous_inertia_is_stable(fmu_dir, rotor_fmu, tmp_path):
+    # 3 revolutions at 64 steps/rev: the start-up oscillation decays (peak-to-peak Fz of the
+    # third revolution below half the first's; measured 7.6e3 -> 1.0e3 N) and the mean
+    # thrust of the third is within 2 % of the periodic answer (measured 0.8 %: the march
+    # starts from rest, the inflow and the airframe still settle)
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous")
+    with r, f:
+        res = march(r, f, h, 3 * SPR, order="gauss-seidel", inertia=M)
+    assert not res.diverged and res.completed == 3 * SPR
+    fz = res.hub[1:, 2]
+    p2p = [np.ptp(fz[k * SPR:(k + 1) * SPR]) for k in range(3)]
+    assert p2p[2] < 0.5 * p2p[0], p2p
+    periodic = helicosim.run(SCENARIO, RIGID + ["coupling.acceleration=iqn-ils", "coupling.max_iterations=60"],
+                             mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
+    assert periodic.converged
+    assert abs(np.mean(fz[2 * SPR:]) - periodic.hub_loads[2, 0]) <= 0.02 * periodic.hub_loads[2, 0]
+    # the azimuth output follows Omega t
+    assert np.allclose(np.unwrap(res.azimuth[1:]), 40.42 * res.t[1:], atol=1e-9)
+
+
+def test_rollback_iterations(fmu_dir, rotor_fmu):
+    # fmi2SetFMUstate to the step start replays a step bit for bit (both FMUs), and a march
+    # with 2 passes per step (each after the rollback) stays bounded over one revolution
+    from helicosim.transient_coupling import _State
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous")
+    with r, f:
+        march(r, f, h, 5, order="gauss-seidel", inertia=M)
+        states = (_State(r), _State(f))
+        for st in states:
+            st.save()
+        outs = []
+        for _ in range(2):
+            for st in states:
+                st.restore()
+            r.set_parameters({"junction.acc.z": 1.5, "junction.vel.z": 0.01})
+            r.do_step(5 * h, h)
+            f.set_parameters({"hub.Fz": 2.4e4})
+            f.do_step(5 * h, h)
+            outs.append((r.get("hub.Fz"), r.get("hub.Mz"), f.get("junction.acc.z"), f.get("junction.disp.rz")))
+        assert outs[0] == outs[1]
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous")
+    with r, f:
+        res = march(r, f, h, SPR, order="gauss-seidel", inertia=M, iterations=2)
+    assert not res.diverged and res.completed == SPR
+    assert 2.0e4 < np.mean(res.hub[1:, 2]) < 2.8e4
+
+
+def test_cosim_run_transient(fmu_dir, tmp_path, capsys):
+    sc = tmp_path / "t.toml"
+    text = SCENARIO.read_text().replace('"../fmus/', f'"{REPO}/fmus/')
+    sc.write_text(text + '\n')
+    log, summ = tmp_path / "t.mcap", tmp_path / "t.json"
+    sets = RIGID + ["coupling.mode=transient", "coupling.interface_inertia=fuselage-instantaneous",
+                    "transient.revolutions=2", f"transient.steps_per_rev={SPR}"]
+    def argv_of(sets):
+        out = ["run", sc, "--fmu-dir", fmu_dir, "--mcap", log, "--summary", summ]
+        for s in sets:
+            out += ["--set", s]
+        return out
+    argv = argv_of(sets)
+    assert main([str(a) for a in argv]) == 0, capsys.readouterr()
+    data = json.loads(summ.read_text())
+    assert data["transient"]["steps_done"] == 2 * SPR and data["transient"]["order"] == "gauss-seidel"
+    assert 2.0e4 < data["hub_loads"]["Fz"]["mean"] < 2.8e4
+    assert data["transient"]["periodicity"] is not None
+    msgs = read_messages(log)
+    az = [d for t, _, d in msgs if t == "/rotor/azimuth"]
+    assert len(az) == 2 * SPR and [d["step"] for d in az] == list(range(1, 2 * SPR + 1))
+    assert sum(1 for t, _, _ in msgs if t == "/rotor/hub_loads") == 2 * SPR
+    assert [d for t, _, d in msgs if t == "/run/status"][-1]["status"] == "converged"
+    # a diverging transient (no split) is not converged: exit 3
+    argv2 = argv_of([s for s in sets if s != "coupling.interface_inertia=fuselage-instantaneous"])
+    assert main([str(a) for a in argv2]) == 3
+    assert [d for t, _, d in read_messages(log) if t == "/run/status"][-1]["status"] == "not-converged"
+
+
+def test_transient_needs_a_fuselage(tmp_path, capsys):
+    sc = tmp_path / "t.toml"
+    sc.write_text('configuration = "rigid-hub"\n[coupling]\nmode = "transient"\n')
+    assert main(["run", str(sc)]) == 2
+    assert "coupling.mode" in capsys.readouterr().err
