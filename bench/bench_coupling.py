@@ -3,7 +3,8 @@ structure side (docs/interface-inertia.md; issue 12).
 
 For each scenario: the rigid-hub run (the isolated rotor solve) and the coupled run for
 every acceleration (none = plain Gauss-Seidel, aitken, iqn-ils) and every placement of the
-rotor's inertia (coupling.interface_inertia = rotor | fuselage | fuselage-blade-passage),
+rotor's inertia (coupling.interface_inertia = rotor | fuselage | fuselage-blade-passage |
+fuselage-instantaneous),
 all in one process with the same built FMUs, so the ratios coupled / rigid hub are
 measured side by side (timings on a shared 2-core machine are noisy; the ratios are
 the figures to compare). Per run: converged, iterations, wall time of helicosim.run
@@ -35,7 +36,7 @@ import helicosim  # noqa: E402
 SCENARIOS = ["hover-rigid", "forward-rigid", "hover-shaft-only", "forward-shaft-only",
              "hover", "forward", "hover-stiff", "forward-stiff"]
 ACCELERATIONS = ("none", "aitken", "iqn-ils")
-PLACEMENTS = ("rotor", "fuselage", "fuselage-blade-passage")
+PLACEMENTS = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")
 
 
 def one(scenario, sets, fmu_dir, work):

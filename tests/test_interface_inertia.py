@@ -111,21 +111,25 @@ def test_lumped_junction_mass_matches_woodbury():
 
 
 CASES = [
-    ("scenarios/hover-rigid.toml", []),
-    ("scenarios/forward-rigid.toml", []),
-    ("scenarios/hover-shaft-only.toml", ["rotor.blade.elements=4", "solver.steps_per_rev=24"]),
+    pytest.param("scenarios/hover-rigid.toml", [], id="hover-rigid"),
+    pytest.param("scenarios/forward-rigid.toml", [], id="forward-rigid", marks=pytest.mark.slow),
+    pytest.param("scenarios/hover-shaft-only.toml", ["rotor.blade.elements=4", "solver.steps_per_rev=24"],
+                 id="hover-shaft-only-elastic", marks=pytest.mark.slow),
 ]
 
 
-@pytest.mark.parametrize("path, overrides", CASES, ids=[Path(c[0]).stem for c in CASES])
+@pytest.mark.parametrize("path, overrides", CASES)
 def test_periodic_answer_does_not_depend_on_where_the_inertia_sits(path, overrides, fmu_dir, tmp_path):
-    # the same coupled equations: both converged to 1e-12 (coupling tolerance), the answers
-    # agree to 1e-9 of each quantity's scale (the tolerance times the coupled map's
-    # amplification, with margin)
+    # the same coupled equations: both converged to coupling.tolerance = 1e-12 with the
+    # rotor's Newton tolerance 1e-13 (the default 1e-10 bounds the coupled answer's
+    # precision to about 3e-9, measured; with the split the map has eigenvalues near 1 and
+    # at 1e-11 the answers still differed by 2.4e-7), the answers agree to 1e-9 of each quantity's
+    # scale
     runs = {}
     for where in ("rotor", "fuselage"):
         runs[where] = helicosim.run(
-            REPO / path, overrides + ["coupling.tolerance=1e-12", "coupling.max_iterations=80",
+            REPO / path, overrides + ["coupling.tolerance=1e-12", "coupling.max_iterations=150",
+                                      "solver.newton_tolerance=1e-13",
                                       f"coupling.interface_inertia={where}"],
             mcap=tmp_path / f"{where}.mcap", fmu_dir=fmu_dir)
         assert runs[where].converged, runs[where].message
@@ -134,8 +138,11 @@ def test_periodic_answer_does_not_depend_on_where_the_inertia_sits(path, overrid
         scale = np.max(np.abs(x), axis=1, keepdims=True) + 1e-300
         assert np.max(np.abs(x - y) / scale) <= 1e-9
     for q in a.blade:
+        # the blade accelerations carry n^2 times the high harmonics' round-off of the rotor's
+        # own Newton solve (measured 3e-9 of mid_flap_acc's scale at 5-6/rev): 1e-8 for them
+        tol = 1e-8 if q.endswith("_acc") else 1e-9
         scale = np.max(np.abs(a.blade[q])) + 1e-300
-        assert np.max(np.abs(a.blade[q] - b.blade[q])) <= 1e-9 * scale, q
+        assert np.max(np.abs(a.blade[q] - b.blade[q])) <= tol * scale, q
     assert abs(a.scalars["rotor.thrust"] - b.scalars["rotor.thrust"]) <= 1e-9 * abs(a.scalars["rotor.thrust"])
     from mcap.reader import make_reader
     with open(tmp_path / "fuselage.mcap", "rb") as f:

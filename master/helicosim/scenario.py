@@ -55,10 +55,12 @@ MASTER_KEYS: tuple[Key, ...] = (
         "junction motion and hub loads (exact for identical blades); `none`: keep all harmonics",
         choices=("blade-passage", "none")),
     Key("coupling.interface_inertia", "string", "", "rotor",
-        "where the rotor's rigid-body inertia about the hub centre (M_rr) sits: `rotor`: in the "
-        "rotor's hub loads; `fuselage`: a lumped mass at the fuselage's junction, removed from the "
-        "exchanged hub loads (same coupled equations, no added-mass instability; "
-        "docs/interface-inertia.md); falls back to `rotor` when an FMU lacks the variables",
+        "where the rotor's inertia about the hub centre sits: `rotor`: in the rotor's hub loads; "
+        "`fuselage`: the rigid-body inertia M_rr, `fuselage-blade-passage`: the blades' dynamic "
+        "inertia at N_b/rev, `fuselage-instantaneous`: their infinite-frequency inertia, each as a "
+        "lumped mass at the fuselage's junction and removed from the exchanged hub loads (the "
+        "same coupled equations, split differently; docs/interface-inertia.md); falls back to "
+        "`rotor` when an FMU lacks the variables",
         choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")),
     Key("coupling.mode", "string", "", "periodic",
         "`periodic`: the partition iteration on one period (paper section 3); `transient`: "
