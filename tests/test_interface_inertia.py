@@ -182,3 +182,38 @@ def test_fallback_without_junction_mass_parameters(rotor_fmu, tmp_path):
         assert not split and "junction.mass" in note and "fell back" in note
         split, _ = interface_inertia.choose("rotor", r, fus)
         assert not split
+
+
+def test_rotor_fmu_removes_exactly_the_inertia_term(rotor_fmu):
+    # the same periodic junction motion (z and ry at 3/rev) into two rotor FMUs, one with
+    # hub.inertia_removed: their hub-load outputs differ by M_rr a_junction exactly (the
+    # junction acceleration coefficients -(n Omega)^2 u_n), to round-off; in the transient
+    # mode by M_rr junction.acc
+    from helicosim.fmu import Fmu
+    from helicosim_fmi import fourier
+    n, omega = 8, 40.42
+    junction = np.zeros((6, 2 * n + 1))
+    junction[2, 3], junction[4, n + 3] = 1e-3, 2e-4
+    out, M = {}, None
+    for removed in (False, True):
+        with Fmu(rotor_fmu, role="rotor") as r:
+            r.set_parameters({"mode": "periodic", "rotor.blade.model": "rigid", "solver.harmonics": n,
+                              contract.ROTOR_INERTIA_REMOVED: removed})
+            r.initialize(0.0)
+            M = contract.inertia_matrix([r.get(nm) for nm in contract.rotor_inertia_names()])
+            r.real_group(contract.junction_slot_names(n)).set(junction)
+            r.do_step(0.0, 2 * np.pi / omega)
+            out[removed] = r.real_group(contract.hub_slot_names(n)).get().reshape(6, -1)
+    expect = M @ fourier.derivative(junction, omega, 2)
+    assert np.max(np.abs(out[True] - out[False] - expect)) <= 1e-9 * np.max(np.abs(expect))
+    acc = np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03])
+    hub = {}
+    for removed in (False, True):
+        with Fmu(rotor_fmu, role="rotor") as r:
+            r.set_parameters({"mode": "transient", "rotor.blade.model": "rigid",
+                              contract.ROTOR_INERTIA_REMOVED: removed})
+            r.initialize(0.0)
+            r.set_parameters({f"junction.acc.{c}": v for c, v in zip(contract.JUNCTION, acc)})
+            r.do_step(0.0, 1e-3)
+            hub[removed] = np.array([r.get(f"hub.{L}") for L in contract.HUB_LOADS])
+    assert np.max(np.abs(hub[True] - hub[False] - M @ acc)) <= 1e-9 * np.max(np.abs(M @ acc))
