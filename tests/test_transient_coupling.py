@@ -137,3 +137,19 @@ def test_transient_needs_a_fuselage(tmp_path, capsys):
     sc.write_text('configuration = "rigid-hub"\n[coupling]\nmode = "transient"\n')
     assert main(["run", str(sc)]) == 2
     assert "coupling.mode" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("order, spr, stable", [
+    ("gauss-seidel", 16, True),      # the coarsest step the rotor's collocation allows (7 harmonics)
+    ("jacobi", 64, False),           # Jacobi with the split: fails within 3 revolutions (measured 2.4)
+])
+def test_stability_limit(order, spr, stable, fmu_dir, rotor_fmu):
+    from helicosim.errors import FmuError
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", spr=spr)
+    with r, f:
+        try:
+            res = march(r, f, h, 3 * spr, order=order, inertia=M)
+            ok = not res.diverged and res.completed == 3 * spr
+        except FmuError:             # the rotor's implicit step fails on the growing motion
+            ok = False
+    assert ok == stable
