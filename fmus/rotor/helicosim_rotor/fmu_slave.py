@@ -146,7 +146,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
             self.register_variable(Real(
                 name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
-                description="rigid-body inertia of the undeformed rotor about the hub centre, R0 [kg, kg m, kg m^2]",
+                description="the rotor's inertia about the hub centre (hub.inertia_model), R0 [kg, kg m, kg m^2]",
                 getter=lambda i=i, j=j: float(s["inertia"][i, j])))
 
     # -- FMI calls --------------------------------------------------------------------
