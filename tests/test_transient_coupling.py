@@ -109,7 +109,7 @@ def test_cosim_run_transient(fmu_dir, tmp_path, capsys):
     sc.write_text(text + '\n')
     log, summ = tmp_path / "t.mcap", tmp_path / "t.json"
     sets = RIGID + ["coupling.mode=transient", "coupling.interface_inertia=fuselage-instantaneous",
-                    "transient.revolutions=2", f"transient.steps_per_rev={SPR}"]
+                    "transient.revolutions=2", f"transient.steps_per_rev={SPR}", "transient.compare_periodic=true"]
     def argv_of(sets):
         out = ["run", sc, "--fmu-dir", fmu_dir, "--mcap", log, "--summary", summ]
         for s in sets:
@@ -121,13 +121,18 @@ def test_cosim_run_transient(fmu_dir, tmp_path, capsys):
     assert data["transient"]["steps_done"] == 2 * SPR and data["transient"]["order"] == "gauss-seidel"
     assert 2.0e4 < data["hub_loads"]["Fz"]["mean"] < 2.8e4
     assert data["transient"]["periodicity"] is not None
+    # the comparison with the periodic answer: after 2 revolutions from rest the mean thrust
+    # is within a few per cent (measured: Fz coefficients within 3 % of the largest)
+    per = data["transient"]["periodic"]
+    assert per["converged"] and per["hub_loads_difference"]["Fz"] < 0.1
     msgs = read_messages(log)
     az = [d for t, _, d in msgs if t == "/rotor/azimuth"]
     assert len(az) == 2 * SPR and [d["step"] for d in az] == list(range(1, 2 * SPR + 1))
     assert sum(1 for t, _, _ in msgs if t == "/rotor/hub_loads") == 2 * SPR
     assert [d for t, _, d in msgs if t == "/run/status"][-1]["status"] == "converged"
     # a diverging transient (no split) is not converged: exit 3
-    argv2 = argv_of([s for s in sets if s != "coupling.interface_inertia=fuselage-instantaneous"])
+    argv2 = argv_of([s for s in sets if s not in ("coupling.interface_inertia=fuselage-instantaneous",
+                                                  "transient.compare_periodic=true")])
     assert main([str(a) for a in argv2]) == 3
     assert [d for t, _, d in read_messages(log) if t == "/run/status"][-1]["status"] == "not-converged"
 

@@ -185,7 +185,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         if scenario["coupling.mode"] == "transient":
             from .transient_coupling import run_scenario
             return run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_stop,
-                                mcap_path, summary_path, t_start, t_build)
+                                mcap_path, summary_path, t_start, t_build, fmu_dir=fmu_dir)
 
         rotor_fmu_ = Fmu(rotor_path, role="rotor")
         fmus.append(rotor_fmu_)

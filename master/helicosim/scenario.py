@@ -79,6 +79,9 @@ MASTER_KEYS: tuple[Key, ...] = (
     Key("transient.iterations", "integer", "", 1,
         "passes per step, each after rolling both FMUs back to the step start (FMU state); 1 = explicit",
         check=at_least(1)),
+    Key("transient.compare_periodic", "boolean", "", False,
+        "after the march, also run the periodic partition iteration of the same scenario and report "
+        "the difference of the last revolution's hub-load harmonics to it (summary: transient.periodic)"),
     # [output]
     Key("output.mcap", "path", "", None, "MCAP log (relative to the scenario)",
         default_doc="results/<scenario stem>.mcap (relative to the current directory)"),

@@ -136,7 +136,7 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
 
 
 def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_stop, mcap_path,
-                 summary_path, t_start, t_build):
+                 summary_path, t_start, t_build, fmu_dir=None):
     """`helicosim.run` of a scenario with coupling.mode = "transient" (called from api.run,
     which closes `fmus` and the log's status on failure): both FMUs in mode "transient",
     `transient.revolutions` revolutions of `transient.steps_per_rev` fixed steps in
@@ -231,12 +231,16 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
         hub_loads=hub_c, junction=junc_c, blade={}, scalars={},
         time_rotor=rotor.fmi_time, time_fuselage=fus.fmi_time, time_total=wall)
     result.transient = res             # the step histories (TransientResult)
+    periodic = None
+    if done and scenario["transient.compare_periodic"]:
+        periodic = compare_periodic(scenario, hub_c, mcap_path, fmu_dir, rotor_path)
     summary = build_summary(result)
     summary["transient"] = _clean({
         "steps_per_rev": spr, "revolutions": revs, "order": order, "iterations": iterations,
         "step": h, "steps_done": res.completed, "diverged": res.diverged, "periodicity": periodicity,
         "interface_inertia": scenario["coupling.interface_inertia"] if split else "rotor",
-        "wall_time": wall, "real_time_factor": res.completed * h / wall if wall > 0 else None})
+        "wall_time": wall, "real_time_factor": res.completed * h / wall if wall > 0 else None,
+        "periodic": periodic})
     if summary_path is not None and not interrupted:
         try:
             Path(summary_path).write_text(json.dumps(summary, indent=2) + "\n")
@@ -258,3 +262,27 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
         timing={"build": t_build, "rotor": rotor.fmi_time, "fuselage": fus.fmi_time,
                 "master": t_all - t_build - rotor.fmi_time - fus.fmi_time, "total": t_all},
         fmi_calls={"rotor": rotor.fmi_calls, "fuselage": fus.fmi_calls})
+
+
+def compare_periodic(scenario, hub_c, mcap_path, fmu_dir, rotor_path) -> dict:
+    """The periodic partition iteration of the same scenario (coupling.mode = periodic, its
+    own MCAP file beside the transient's) and the difference of the transient's last
+    revolution to it: per hub load, max |coefficient difference| over the largest periodic
+    coefficient of the forces (Fx, Fy, Fz) or of the moments (Mx, My, Mz): the in-plane loads
+    of a hover are near zero and would not make a scale of their own."""
+    from helicosim_fmi import contract
+
+    from .api import DEFAULT_FMU_DIR, run
+    from .scenario import load_scenario_data
+    sc = load_scenario_data(scenario.text, list(scenario.overrides) + ["coupling.mode=periodic"],
+                            cwd=scenario.path.parent)
+    p = run(sc, mcap=Path(mcap_path).with_suffix(".periodic.mcap"), fmu_dir=fmu_dir or DEFAULT_FMU_DIR,
+            rotor_fmu=rotor_path)
+    out = {"converged": p.converged, "iterations": p.iterations, "hub_loads_difference": None}
+    if p.converged and p.hub_loads is not None:
+        ref = p.hub_loads
+        scale = [max(np.max(np.abs(ref[:3])), 1e-300)] * 3 + [max(np.max(np.abs(ref[3:])), 1e-300)] * 3
+        out["hub_loads_difference"] = {
+            L: float(np.max(np.abs(hub_c[i] - ref[i])) / scale[i]) for i, L in enumerate(contract.HUB_LOADS)}
+        out["Fz_mean"] = float(ref[2, 0])
+    return out
