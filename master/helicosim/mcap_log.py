@@ -85,6 +85,9 @@ SCHEMAS = {
          "measured": {"type": "object", "additionalProperties": _NUMNULL},
          "max_residual": _NUMNULL, "jacobian_built": {"type": "boolean"}},
         title="trim iteration: controls (rad), scaled target residuals (docs/trim.md)")),
+    "/rotor/azimuth": ("helicosim.Azimuth", _obj(
+        {"step": {"type": "integer"}, "azimuth": _NUMNULL},
+        title="transient: blade 1 azimuth psi (rad, in [0, 2 pi)) at each coupling step")),
 }
 
 
@@ -201,6 +204,19 @@ class RunLog:
                 msg.update({st: {a: _finite(v[i, j]) for i, a in enumerate(("ax", "ay", "az"))}
                             for st, v in stations.items()})
                 self._write("/fuselage/stations", t[j], msg)
+
+    def transient_step(self, k: int, t: float, hub, junction, azimuth: float | None) -> None:
+        """One coupling step of a transient run (coupling.mode = transient): hub loads (6,),
+        junction disp/vel/acc (3, 6) and the azimuth at time t; psi = the azimuth."""
+        psi = _finite(azimuth)
+        self._write("/rotor/azimuth", t, {"step": int(k), "azimuth": psi})
+        msg = {"psi": psi if psi is not None else 0.0}
+        msg.update({c: _finite(hub[i]) for i, c in enumerate(HUB_LOADS)})
+        self._write("/rotor/hub_loads", t, msg)
+        self._write("/fuselage/junction", t, {
+            "psi": msg["psi"],
+            **{kind: {c: _finite(junction[j][i]) for i, c in enumerate(JUNCTION)}
+               for j, kind in enumerate(("disp", "vel", "acc"))}})
 
     def close(self) -> None:
         if self._closed:

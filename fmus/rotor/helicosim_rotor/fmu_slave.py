@@ -26,6 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, slave_state
+from .hub_inertia import effective_inertia, model_inertia
 from .kinematics import HubMotion
 from .parameters import KEYS, start_values, validate
 from .rotor import RotorModel
@@ -58,6 +59,9 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             "blade": np.zeros((MAX_BLADES, len(OBSERVABLES))),
             "scalars": {key: 0.0 for _, key in SCALARS},
             "newton_iterations": 0, "converged": False,
+            "inertia": np.zeros((6, 6)),        # M_rr (hub_inertia.py), set at initialization
+            "inertia_removed": False,           # hub loads without -M_rr a_junction
+            "inertia_model": "rigid-body",      # which inertia: hub_inertia.py
         }
         self._model = None
         self._model_state = None            # a restored model state waiting for the model
@@ -121,6 +125,32 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         self.register_variable(Boolean("periodic.converged", causality=O, initial=Fmi2Initial.exact,
                                        variability=Fmi2Variability.discrete,
                                        start=False, getter=lambda: bool(s["converged"])))
+        self._register_inertia()
+
+    def _register_inertia(self):
+        """rotor.inertia.<a>_<b> outputs and the hub.inertia_removed parameter
+        (docs/interface-inertia.md)."""
+        s = self._s
+        self.register_variable(Boolean(
+            contract.ROTOR_INERTIA_REMOVED, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=False,
+            description="true: the hub loads exclude the rotor's rigid-body inertia term -M_rr a_junction "
+                        "(the fuselage carries M_rr at the junction)",
+            getter=lambda: bool(s["inertia_removed"]),
+            setter=lambda v: s.__setitem__("inertia_removed", bool(v))))
+        self.register_variable(String(
+            contract.ROTOR_INERTIA_MODEL, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start="rigid-body",
+            description="the inertia of rotor.inertia.* (and removed with hub.inertia_removed): "
+                        "'rigid-body' (undeformed rotor, M_rr), 'blade-passage' (the blades' "
+                        "dynamic inertia at N_b Omega) or 'instantaneous' (at infinite frequency)",
+            getter=lambda: s["inertia_model"], setter=lambda v: s.__setitem__("inertia_model", str(v))))
+        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_inertia_names()):
+            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
+                description="the rotor's inertia about the hub centre (hub.inertia_model), R0 [kg, kg m, kg m^2]",
+                getter=lambda i=i, j=j: float(s["inertia"][i, j])))
 
     # -- FMI calls --------------------------------------------------------------------
     # No exception may leave a slave method (slave_state.GuardedStep): errors are logged
@@ -143,6 +173,13 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             if s["mode"] not in contract.MODES:
                 raise InputError("rotor FMU", "mode", f"must be 'periodic' or 'transient', got {s['mode']!r}")
             self._model = RotorModel(self._parameters())
+            if s["inertia_model"] not in contract.ROTOR_INERTIA_MODELS:
+                raise InputError("rotor FMU", contract.ROTOR_INERTIA_MODEL,
+                                 f"must be one of {', '.join(contract.ROTOR_INERTIA_MODELS)}, "
+                                 f"got {s['inertia_model']!r}")
+            kind, mdl = s["inertia_model"], self._model
+            s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
+                            effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None
@@ -186,7 +223,10 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             if sol.debug:   # the traceback goes to the debug log, the message stays one line
                 self.log(f"periodic rotor response, traceback: {sol.debug}", category="logAll")
             self._fail(f"periodic rotor response: {sol.message}")
-        s["hub_periodic"][:] = fourier.pack(sol.hub_loads)
+        loads = sol.hub_loads
+        if s["inertia_removed"]:        # + M_rr a_junction: the term the fuselage carries
+            loads = loads + s["inertia"] @ fourier.derivative(fourier.unpack(s["j_periodic"], m.N), m.omega, 2)
+        s["hub_periodic"][:] = fourier.pack(loads)
         s["blade_periodic"][:] = 0.0
         s["blade_periodic"][:m.nb] = fourier.pack(sol.blades)
         sc = s["scalars"]
@@ -207,7 +247,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         out = m.transient_outputs(hub)
         if not np.all(np.isfinite(out["loads"])):
             self._fail(f"transient rotor response diverged at t={t + h:.6g} s")
-        s["hub"][:] = out["loads"]
+        s["hub"][:] = out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
         s["blade"][:] = 0.0
         for i, q in enumerate(OBSERVABLES):
             s["blade"][: m.nb, i] = out["observables"][q]

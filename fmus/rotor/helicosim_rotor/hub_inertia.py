@@ -1,0 +1,160 @@
+"""The rotor's rigid-body inertia about the hub centre: M_rr (docs/interface-inertia.md).
+
+The hub loads of eq. (16)/(30) contain the inertia reaction of the blades to the junction
+acceleration. For the undeformed blades (q = 0) moving with the hub, a point of mass dm at
+p (hub centre to the point) has the acceleration a + alpha x p (linear part), so the blades
+apply to the hub
+
+    [F; M] = -M_rr [a; alpha],   M_rr = [[m I, -[S]x], [[S]x, J]],
+    m = int dm,  S = int p dm,  J = int (|p|^2 I - p p^T) dm     (about the hub centre, R0).
+
+Each blade's S and J are formed in its rotating frame R1 (section masses on the undeformed
+elastic axis, their c.g. offsets and second moments in the section plane, turned by the
+built-in twist plus the mean control pitch), turned to R0 by rz(psi_k) and summed. For
+N_b >= 3 identical blades the sum does not depend on the azimuth (the in-plane first
+moments cancel, J is axisymmetric); for N_b < 3 this module returns N_b times the
+azimuth average, the constant part. Whatever constant matrix is used, moving it from the
+rotor's hub loads to the fuselage's junction leaves the coupled equations unchanged; an
+accurate M_rr only makes the partition map contract faster.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import HubMotion, skew
+
+
+def blade_mass_distribution(blade, mean_pitch: float = 0.0):
+    """(c (n, 3), m (n,), s1 (n, 3), S2 (n, 3, 3)): mass points of one undeformed blade in
+    R1: base points c, masses m, first moments s1 = int d dm and second moments
+    S2 = int d d^T dm of the section offsets d about c."""
+    if hasattr(blade, "st"):                                    # elastic blade
+        st = blade.st
+        sec = st.sec
+        w = st.wdet
+        r = st.r_g
+        m = (sec.mass * w).ravel()
+        th = (sec.theta + mean_pitch).ravel()
+        c = np.stack([r.ravel(), 0.0 * th, 0.0 * th], -1)
+        e_eta = np.stack([0.0 * th, np.cos(th), np.sin(th)], -1)
+        e_xi = np.stack([0.0 * th, -np.sin(th), np.cos(th)], -1)
+        s1 = (m * sec.eg_eta.ravel())[:, None] * e_eta + (m * sec.eg_xi.ravel())[:, None] * e_xi
+        Iee, Ixx, Iex = ((getattr(sec, k) * w).ravel() for k in ("I_ee", "I_xx", "I_ex"))
+        S2 = (Iee[:, None, None] * e_eta[:, :, None] * e_eta[:, None, :]
+              + Ixx[:, None, None] * e_xi[:, :, None] * e_xi[:, None, :]
+              + Iex[:, None, None] * (e_eta[:, :, None] * e_xi[:, None, :]
+                                      + e_xi[:, :, None] * e_eta[:, None, :]))
+        return c, m, s1, S2
+    # rigid blade: uniform mass on the x1 axis from the flap hinge to the tip
+    s, wm = blade.s_m, blade.w_m
+    c = np.stack([blade.e + s, 0.0 * s, 0.0 * s], -1)
+    n = len(s)
+    return c, wm * blade.m, np.zeros((n, 3)), np.zeros((n, 3, 3))
+
+
+def blade_moments(blade, mean_pitch: float = 0.0):
+    """(m, S (3,), J (3, 3)) of one undeformed blade about the hub centre, R1."""
+    c, m, s1, S2 = blade_mass_distribution(blade, mean_pitch)
+    mass = float(np.sum(m))
+    S = np.sum(m[:, None] * c, 0) + np.sum(s1, 0)
+    eye = np.eye(3)
+    cc = np.einsum("ni,nj->nij", c, c)
+    cs = np.einsum("ni,nj->nij", c, s1)
+    J = (np.sum(m[:, None, None] * (np.sum(c * c, -1)[:, None, None] * eye - cc), 0)
+         + np.sum(2.0 * np.sum(c * s1, -1)[:, None, None] * eye - cs - np.swapaxes(cs, -1, -2), 0)
+         + np.sum(np.trace(S2, axis1=-2, axis2=-1)[:, None, None] * eye - S2, 0))
+    return mass, S, J
+
+
+def mass_matrix(mass: float, S: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """The 6x6 [[m I, -[S]x], [[S]x, J]] (R0 order x, y, z, rx, ry, rz)."""
+    Sx = skew(np.asarray(S, dtype=float))
+    out = np.zeros((6, 6))
+    out[:3, :3] = mass * np.eye(3)
+    out[:3, 3:] = -Sx
+    out[3:, :3] = Sx
+    out[3:, 3:] = J
+    return 0.5 * (out + out.T)
+
+
+def rotor_inertia(blade, blades: int, mean_pitch: float = 0.0) -> np.ndarray:
+    """M_rr (6, 6) of N_b identical undeformed blades about the hub centre, R0 (the
+    azimuth-independent part; exact for N_b >= 3)."""
+    mass, S, J = blade_moments(blade, mean_pitch)
+    # azimuth average of rz(psi) S and rz(psi) J rz(psi)^T
+    S0 = np.array([0.0, 0.0, S[2]])
+    jp = 0.5 * (J[0, 0] + J[1, 1])
+    J0 = np.diag([jp, jp, J[2, 2]])
+    return blades * mass_matrix(mass, S0, J0)
+
+
+def model_inertia(model) -> np.ndarray:
+    """M_rr of a RotorModel: its blade, its number of blades and, for an elastic blade whose
+    pitch is locked, the mean control pitch at the root (collective minus the twist at the
+    collective's station), as at q = 0 in the model (a free pitch DOF is zero at q = 0; the
+    collective then changes M_rr by about 1e-5 relative, through the section inertias)."""
+    pitch = 0.0
+    if hasattr(model.blade, "st") and not model.blade.st.root.free[2]:
+        c = model.context.controls
+        tw, _ = model.blade.st.sections.twist(np.array(c.theta0_station * model.R))
+        pitch = c.theta0 - float(tw)
+    return rotor_inertia(model.blade, model.nb, pitch)
+
+
+
+def effective_inertia(model, frequency: float | None = None, samples: int | None = None) -> np.ndarray:
+    """The rotor's inertia about the hub centre as the hub feels it at circular frequency
+    `frequency` (R0, real 6x6): M_rr minus what the blades' own DOFs take up,
+
+        M_eff(w) = M_rr - sum_k D_k (M_bb - K_bb / w^2)^-1 C_k,
+
+    for blade k linearized at q = 0 (the undeformed blades, rotating): M_bb = dR/dqdd, K_bb =
+    dR/dq (elastic and centrifugal stiffness, complex step), C_k = dR/d[a; alpha] (the hub
+    accelerations' inertial forces on its DOFs) and D_k = -d(hub loads)/dqdd_k. The blades'
+    damping and Coriolis coupling and the frequency shift of the rotating frame (a fixed-frame
+    in-plane motion at w is seen at w +- Omega on the blades) are left out: this is the
+    known, fixed-frame approximation of the rotor's inertia (the split is exact whatever
+    the matrix). w = None: the instantaneous (infinite-frequency) inertia, K_bb left out. A
+    hinged or soft blade moves relative to the hub instead of following it (a uniform
+    flap-hinged blade carries only 1/4 of its mass in a sudden vertical hub motion), so above
+    the blade frequencies M_eff is much smaller than M_rr. The inertial terms are linear in
+    the accelerations at q = 0, so differences of unit accelerations are exact. Averaged
+    over `samples` azimuths in 1/N_b rev (default 1 for N_b >= 3, whose sum does not depend
+    on the azimuth, else 8)."""
+    from . import complex_step
+    if samples is None:
+        samples = 1 if model.nb >= 3 else 8
+    blade, nb = model.blade, model.nb
+    n = blade.ndof
+    M = model_inertia(model)
+    if n == 0:
+        return M
+    z = np.zeros((nb, n))
+    out = np.zeros((6, 6))
+    period = 2.0 * np.pi / (model.omega * nb)
+    for t in np.arange(samples) * period / samples:
+        def env_for(acc6):
+            hub = HubMotion(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), acc6[:3], acc6[3:])
+            return model.environment(np.asarray(t), hub, 0.0)
+
+        env0 = env_for(np.zeros(6))
+        R0, _ = blade.residual(z, z, z, env0)
+        L0 = model._loads_R0(z, z, z, env0)
+        C = np.stack([blade.residual(z, z, z, env_for(e))[0] - R0 for e in np.eye(6)], -1)  # (nb, n, 6)
+        Mbb = np.zeros((nb, n, n))
+        D = np.zeros((nb, 6, n))
+        for j in range(n):
+            qdd = z.copy()
+            qdd[:, j] = 1.0
+            Mbb[:, :, j] = blade.residual(z, z, qdd, env0)[0] - R0
+            for k in range(nb):
+                qk = z.copy()
+                qk[k, j] = 1.0
+                D[k, :, j] = -(model._loads_R0(z, z, qk, env0) - L0)
+        A = Mbb
+        if frequency is not None:
+            Kbb = complex_step.columns(lambda e: blade.residual(z + e, z, z, env0)[0], n)
+            A = Mbb - Kbb / float(frequency) ** 2
+        out += M - sum(D[k] @ np.linalg.solve(A[k], C[k]) for k in range(nb))
+    out /= samples
+    return 0.5 * (out + out.T)
