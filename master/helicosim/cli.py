@@ -2,14 +2,14 @@
 
 Exit codes (contract): 0 converged / ok, 1 internal failure (the FMU's own message is
 shown), 2 bad input (one line "FILE: KEY: problem", no traceback), 3 not converged,
-130 interrupted (Ctrl-C).
+130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM, as batch schedulers and Dask
+send it; the run stops the same way as on Ctrl-C).
 """
 
 from __future__ import annotations
 
 import argparse
 import signal
-import os
 import sys
 import traceback
 from pathlib import Path
@@ -20,6 +20,7 @@ from . import display
 from .errors import FmuError, InputError
 
 EXIT_OK, EXIT_FAILURE, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_TERMINATED = 128 + signal.SIGTERM
 
 DEFAULT_FMU_DIR = Path("build") / "fmus"   # as helicosim.run's
 
@@ -29,34 +30,54 @@ def _repo_root() -> Path:
 
 
 class _Interrupt:
-    """SIGINT handler: the first Ctrl-C asks the iteration to stop at the next FMU call
-    boundary (an exception raised inside a pythonfmu slave would only come back as an
-    FMU failure); a second Ctrl-C raises KeyboardInterrupt at once."""
+    """SIGINT and SIGTERM handler: the first signal asks the iteration to stop at the next
+    FMU call boundary (an exception raised inside a pythonfmu slave would only come back as
+    an FMU failure); a second one raises KeyboardInterrupt at once. Either way the run log
+    is closed with status `interrupted`. Python's default SIGTERM action kills the process
+    without closing anything (the MCAP then lacks its summary section)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
         self.requested = False
-        self._old = None
+        self.signum: int | None = None
+        self._old: dict = {}
 
     def __call__(self, signum, frame):
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
+        self.signum = signum
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_TERMINATED if self.signum == signal.SIGTERM else EXIT_INTERRUPTED
 
     def __enter__(self):
-        try:
-            self._old = signal.signal(signal.SIGINT, self)
-        except ValueError:  # not the main thread
-            self._old = None
+        for sig in self.SIGNALS:
+            try:
+                self._old[sig] = signal.signal(sig, self)
+            except ValueError:  # not the main thread
+                pass
         return self
 
     def __exit__(self, *exc):
-        if self._old is not None:
-            signal.signal(signal.SIGINT, self._old)
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
 
 
 # --------------------------------------------------------------------------- run
 
 def _show_progress(event: str, data: dict) -> None:
+    if event == "transient-start":
+        display.console.print(f"transient coupling: {data['revolutions']} revolutions, "
+                              f"{data['steps_per_rev']} steps/rev, {data['order']}, "
+                              f"{data['iterations']} pass(es)/step, inertia: {data['interface_inertia']}")
+        return
+    if event == "transient-revolution":
+        display.console.print(f"  revolution {data['revolution']}: mean Fz {data['Fz']:.6g} N")
+        return
     if event == "start":
         display.console.print(f"partition iteration: {data['configuration']}, "
                               f"{data['acceleration']} acceleration, tolerance "
@@ -80,23 +101,23 @@ def cmd_run(args) -> int:
                       should_stop=lambda: interrupt.requested)
         except KeyboardInterrupt:
             display.error("interrupted")
-            return EXIT_INTERRUPTED
+            return interrupt.exit_code
         except (InputError, FmuError) as exc:
             if interrupt.requested:
                 display.error("interrupted")
-                return EXIT_INTERRUPTED
+                return interrupt.exit_code
             display.error(str(exc))
             return EXIT_INPUT if isinstance(exc, InputError) else EXIT_FAILURE
         except Exception as exc:  # an internal bug: say so, keep the traceback for the report
             if interrupt.requested:
                 display.error("interrupted")
-                return EXIT_INTERRUPTED
+                return interrupt.exit_code
             display.error(f"internal error: {exc.__class__.__name__}: {exc}")
             traceback.print_exc(file=sys.stderr)
             return EXIT_FAILURE
     if res.status == "interrupted":
         display.error("interrupted")
-        return EXIT_INTERRUPTED
+        return interrupt.exit_code
     display.final_table(res.coupling, res.scenario["rotor.blades"])
     trim = res.summary.get("trim")
     if trim:   # docs/trim.md
@@ -230,7 +251,7 @@ def cmd_check(args) -> int:
 
 def cmd_sweep(args) -> int:
     """`cosim sweep`: helicosim.sweep.run_sweep with a progress bar; exit 0 when every
-    point converged, 3 when any failed, 130 when interrupted (Ctrl-C or SIGTERM)."""
+    point converged, 3 when any failed, 130 when interrupted (Ctrl-C), 143 on SIGTERM."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .sweep import load_sweep, run_sweep
@@ -245,6 +266,7 @@ def cmd_sweep(args) -> int:
 
     def on_signal(signum, frame):
         stop["requested"] = True
+        stop.setdefault("signum", signum)
 
     old = {}
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -287,7 +309,7 @@ def cmd_sweep(args) -> int:
         display.console.print(f"plot: {p}")
     if res.interrupted:
         display.error("interrupted: the finished points are kept; run the same command again to resume")
-        return EXIT_INTERRUPTED
+        return EXIT_TERMINATED if stop.get("signum") == signal.SIGTERM else EXIT_INTERRUPTED
     if res.failed or res.missing:
         display.error(f"{res.failed + res.missing} of {len(spec.points)} points did not converge "
                       f"or have no result (see results.csv, status and message)")
@@ -399,16 +421,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def entry() -> None:
-    """The `cosim` command: main(), then leave the process without interpreter and library
-    teardown. The outputs are complete and closed by then (MCAP, summary, stdout flushed);
-    the teardown only frees memory, and with pythonfmu 0.7 FMUs loaded through fmpy it has
-    aborted the process after a successful run ("corrupted double-linked list" in a shared
-    library's exit handler, about 1 run in 10 with the elastic rotor), turning a correct
-    result into exit status 134. docs/design.md has the measurements."""
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(int(code or 0))
+    """The `cosim` command: main(), then the normal interpreter shutdown. (Until issue 13
+    this left through os._exit: with pythonfmu 0.7's loader the teardown could abort the
+    process with heap corruption after a successful run; the FMUs now carry helicosim's
+    own FMI wrapper, docs/fmi-tools.md.)"""
+    sys.exit(main())
 
 
 if __name__ == "__main__":

@@ -238,7 +238,7 @@ def test_toml_values_round_trip():
 @pytest.mark.parametrize("how", ["SIGTERM to the command", "SIGINT to its process group (Ctrl-C)"])
 def test_signal_stops_cleanly_and_keeps_finished_points(tmp_path, how):
     """SIGTERM to `cosim sweep`, or Ctrl-C (SIGINT to the whole process group, the workers
-    included), once a point has finished: exit 130, the finished points are in
+    included), once a point has finished: exit 143 (SIGTERM) or 130 (SIGINT), the finished points are in
     results.parquet, the others have no status; the same command again completes them."""
     import signal
     sweep = write_sweep(tmp_path, '[grid]\n"flight.speed" = [0.0, 5.0, 10.0, 15.0]\n', scenario=HOVER_RIGID)
@@ -260,7 +260,8 @@ def test_signal_stops_cleanly_and_keeps_finished_points(tmp_path, how):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == cli.EXIT_INTERRUPTED, text
+    expected = cli.EXIT_TERMINATED if how.startswith("SIGTERM") else cli.EXIT_INTERRUPTED
+    assert proc.returncode == expected, text
     table = pd.read_parquet(out / "results.parquet")
     finished = table["status"].notna()
     assert 1 <= finished.sum() < 4 and (table["status"][finished] == "converged").all()
