@@ -1,17 +1,21 @@
-"""The numbers do not move: `helicosim.run` of shipped scenarios against summaries stored
+"""The numbers do not move: `cosim run` of shipped scenarios against summaries stored
 before the redesign (tests/regression/README.md), every number to 1e-12 of its quantity's
-scale (a Fourier series' largest coefficient, a list's largest entry). 1e-12: the runs are
-deterministic on one machine (bitwise equal when measured); the bound leaves room for a
-different BLAS thread count changing round-off in the dense LU (about 1e-15) amplified by
-the few Newton and coupling iterations."""
+scale (a Fourier series' largest coefficient, a list's largest entry).
+
+The runs are bitwise reproducible for a given BLAS thread count (measured: equal to the last
+bit). Across thread counts the LU's round-off changes the Newton and coupling iteration
+paths, and the converged answers move by up to about 3e-8 (measured with one thread against
+two), inside the solvers' tolerances but far above a pin's. The pins were written with two
+BLAS threads (this project's 2-core machines), so the runs here are subprocesses with two."""
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
-
-import helicosim
 
 REPO = Path(__file__).resolve().parents[1]
 PINS = REPO / "tests" / "regression"
@@ -54,9 +58,14 @@ def test_differences_can_fail():
 
 @pytest.mark.parametrize("pin, scenario, overrides", CASES, ids=[c[0] for c in CASES])
 def test_summary_matches_the_pin(pin, scenario, overrides, tmp_path):
-    res = helicosim.run(REPO / scenario, overrides, mcap=tmp_path / "run.mcap",
-                        fmu_dir=REPO / "build" / "fmus")
-    assert res.converged, res.message
+    out = tmp_path / "summary.json"
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "2", "OMP_NUM_THREADS": "2", "MKL_NUM_THREADS": "2"}
+    cmd = [sys.executable, "-m", "helicosim.cli", "run", str(REPO / scenario), "--summary", str(out),
+           "--mcap", str(tmp_path / "run.mcap"), "--fmu-dir", str(REPO / "build" / "fmus")]
+    for o in overrides:
+        cmd += ["--set", o]
+    proc = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
     expected = json.loads((PINS / pin).read_text())
-    worst, where = max(differences(expected, res.summary))
+    worst, where = max(differences(expected, json.loads(out.read_text())))
     assert worst <= TOLERANCE, f"{pin}: {where} moved by {worst:.2e} of its scale"
