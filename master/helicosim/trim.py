@@ -218,15 +218,7 @@ class TrimNewton:
 
     def step(self, r: np.ndarray, built_now: bool) -> dict[str, float]:
         """The next controls (Newton step with the kept J, limited to MAX_STEP)."""
-        self._fresh = built_now
-        try:
-            du = -np.linalg.solve(self.jacobian, r)
-        except np.linalg.LinAlgError:
-            du = -np.linalg.lstsq(self.jacobian, r, rcond=None)[0]
-        big = np.max(np.abs(du)) if du.size else 0.0
-        if big > MAX_STEP:
-            du *= MAX_STEP / big
-        self.controls = self.with_free(self.u + du)
+        self.controls = self.with_free(self.proposal(r, built_now))
         return self.controls
 
     def summary(self, converged: bool) -> dict:
