@@ -135,13 +135,13 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
     `junction0`: the partition iteration's initial junction motion ((6, 2N+1) coefficients,
     e.g. a neighbouring point's `RunResult.junction`: a warm start); None starts from the
     undeformed junction (ignored in rigid-hub)."""
-    from helicosim_fmi import contract
+    from helicosim_fmi import contract, fourier
 
     from . import interface_inertia
     from .acceleration import make_acceleration
     from .contract import check_fuselage_fmu
     from .convergence import RelativeChange
-    from .coupling import PartitionIteration, blade_passage_mask
+    from .coupling import PartitionIteration
     from .fmu import Fmu, sha256_file
     from .mcap_log import RunLog
     from .periodic_fmus import FuselagePeriodic, RotorPeriodic
@@ -230,7 +230,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         spec = TrimSpec.from_scenario(scenario)
         if spec is not None:
             trim = TrimNewton(spec, {k: scenario[k] for k in CONTROLS})
-        mask = (blade_passage_mask(n, blades) if scenario["coupling.filter"] == "blade-passage"
+        mask = (fourier.blade_passage_mask(n, blades) if scenario["coupling.filter"] == "blade-passage"
                 else None)
         scheme = PartitionIteration(
             rotor, fuselage,

@@ -75,13 +75,6 @@ IterationCallback = Callable[[int, "float | None", "float | None", dict], None]
 # callback(iteration, residual (None in rigid-hub), relaxation used next (None: stop), rotor Newton status)
 
 
-def blade_passage_mask(harmonics: int, blades: int) -> np.ndarray:
-    """1 for the mean and the multiples of N_b per rev in a [mean, cos_1..N, sin_1..N] row."""
-    n = np.arange(1, harmonics + 1)
-    keep = (n % blades == 0).astype(float)
-    return np.concatenate([[1.0], keep, keep])
-
-
 class PartitionIteration:
     """Serial-implicit partition iteration; see the module docstring."""
 

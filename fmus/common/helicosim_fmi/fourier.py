@@ -65,11 +65,12 @@ def unpack(slots, harmonics: int) -> np.ndarray:
     return np.concatenate([s[..., :1], s[..., 1:n + 1], s[..., H_MAX + 1:H_MAX + 1 + n]], axis=-1)
 
 
-def mask(coeffs, keep) -> np.ndarray:
-    """Coefficients with only the harmonics n for which keep(n) is true (the mean is kept)."""
-    n = harmonics_of(coeffs)
-    k = np.array([bool(keep(j)) for j in range(1, n + 1)], dtype=float)
-    return np.asarray(coeffs, dtype=float) * np.concatenate([[1.0], k, k])
+def blade_passage_mask(harmonics: int, blades: int) -> np.ndarray:
+    """1 for the mean and the multiples of N_b per rev, 0 elsewhere, in the layout of a
+    coefficient vector: the harmonics of the hub loads and the hub motion of N_b identical
+    blades (the master's `coupling.filter`, the rotor's one-blade reduction)."""
+    keep = (np.arange(1, harmonics + 1) % blades == 0).astype(float)
+    return np.concatenate([[1.0], keep, keep])
 
 
 # --------------------------------------------------------------------------- evaluation

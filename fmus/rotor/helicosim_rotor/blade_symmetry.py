@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .fmi import fourier
+
 
 def passage_harmonics_only(junction: np.ndarray, blades: int) -> bool:
     """True when the junction coefficients (6, 2N+1) hold only the mean and multiples of
     `blades` per rev."""
-    N = (junction.shape[1] - 1) // 2
-    other = np.array([n % blades != 0 for n in range(1, N + 1)], dtype=bool)
-    return not (np.any(junction[:, 1:N + 1][:, other]) or np.any(junction[:, N + 1:][:, other]))
+    other = fourier.blade_passage_mask(fourier.harmonics_of(junction), blades) == 0.0
+    return not np.any(junction[:, other])
 
 
 def grid_size(steps_per_rev: int, blades: int) -> int:
