@@ -135,7 +135,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
     `junction0`: the partition iteration's initial junction motion ((6, 2N+1) coefficients,
     e.g. a neighbouring point's `RunResult.junction`: a warm start); None starts from the
     undeformed junction (ignored in rigid-hub)."""
-    from helicosim_fmi import contract, fourier
+    from helicosim_fmi import fourier
 
     from . import interface_inertia
     from .acceleration import make_acceleration

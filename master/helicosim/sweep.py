@@ -701,7 +701,7 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
     if ok.empty:
         return []
     try:
-        xs_all = ok[x_key].astype(float)
+        ok[x_key].astype(float)      # a numeric first key: curves against it
         numeric = True
     except (TypeError, ValueError):
         numeric = False
