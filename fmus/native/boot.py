@@ -226,6 +226,22 @@ class _Adapter:
         return self._set("fmi2SetString", self.slave.set_string, ctypes.c_char_p,
                          lambda v: (v or b"").decode("utf-8"), vr, n, values)
 
+    # directional derivatives: dz = d(unknowns)/d(knowns) . dv (FMI 2.0 section 2.1.9)
+    def directional_derivative(self, unknown, n_unknown, known, n_known, seed, out):
+        def f():
+            method = getattr(self.slave, "get_directional_derivative", None)
+            if method is None:
+                raise NotImplementedError("this FMU does not provide directional derivatives")
+            u = list((ctypes.c_uint * n_unknown).from_address(unknown)) if n_unknown else []
+            z = list((ctypes.c_uint * n_known).from_address(known)) if n_known else []
+            dv = list((ctypes.c_double * n_known).from_address(seed)) if n_known else []
+            values = [float(v) for v in method(u, z, dv)]
+            if len(values) != n_unknown:
+                raise ValueError(f"{len(values)} derivatives for {n_unknown} unknowns")
+            if n_unknown:
+                (ctypes.c_double * n_unknown).from_address(out)[:] = values
+        return self._guard("fmi2GetDirectionalDerivative", f)
+
     # FMU state: tokens 1, 2, ... stand for the state objects kept here
     def _token(self, state):
         token = self._next

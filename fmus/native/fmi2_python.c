@@ -401,11 +401,12 @@ static fmi2Status unsupported(fmi2Component comp, const char *what) {
     if (c) emit(&c->cb, c->name, fmi2Error, "logStatusError", what);
     return fmi2Error;
 }
+/* the slave's get_directional_derivative (boot.py; an error where the slave has none) */
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                                const fmi2ValueReference z[], size_t nz,
                                                const fmi2Real dv[], fmi2Real dz[]) {
-    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
-    return unsupported(c, "fmi2GetDirectionalDerivative is not supported");
+    CALL(c, "fmi2GetDirectionalDerivative", "directional_derivative", "KnKnKK", ADDR(u), (ptrdiff_t)nu,
+         ADDR(z), (ptrdiff_t)nz, ADDR(dv), ADDR(dz));
 }
 EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                               const fmi2Integer order[], const fmi2Real value[]) {

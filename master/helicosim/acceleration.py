@@ -138,21 +138,166 @@ class IQNILS(Acceleration):
         return (xt.ravel() + W @ c).reshape(xt.shape)
 
     def _filter(self, V) -> list[int]:
-        cols = list(range(V.shape[1]))
-        order = cols[::-1]  # newest first
-        kept: list[int] = []
-        Q = np.zeros((V.shape[0], 0))
-        for j in order:
-            v = V[:, j]
-            w = v - Q @ (Q.T @ v)
-            nv = np.linalg.norm(v)
-            if nv > 0 and np.linalg.norm(w) > self.filter_eps * nv:
-                Q = np.column_stack([Q, w / np.linalg.norm(w)])
-                kept.append(j)
-        return sorted(kept)
+        return independent_columns(V, self.filter_eps)
 
     def converged(self):
         self._r, self._xt = [], []
+
+
+def independent_columns(V: np.ndarray, eps: float) -> list[int]:
+    """Columns of V kept by a QR filter, newest (last) first: a column whose part orthogonal
+    to the newer kept ones is below eps of its norm is dropped (preCICE's QR1 filter)."""
+    kept: list[int] = []
+    Q = np.zeros((V.shape[0], 0))
+    for j in range(V.shape[1] - 1, -1, -1):
+        v = V[:, j]
+        w = v - Q @ (Q.T @ v)
+        nv = np.linalg.norm(v)
+        if nv > 0 and np.linalg.norm(w) > eps * nv:
+            Q = np.column_stack([Q, w / np.linalg.norm(w)])
+            kept.append(j)
+    return sorted(kept)
+
+
+# receptance-qn retakes the rotor Jacobian when an iteration cuts the residual by less than this
+REFRESH_RATE = 0.1
+
+
+class ReceptanceQN(Acceleration):
+    """Interface quasi-Newton that knows the fuselage (issue 12; docs/coupling.md).
+
+    The fuselage's periodic map is affine and probed through FMI once
+    (receptance.probe): x~ = H f + c. Only the rotor's map f = R(x) is unknown. It is
+    modelled as f(z) ~ f_k + P (z - z_k), z = [x; u] (u: the free trim controls, if any),
+    P = [J, G], with the prior P_0 = [J_0, 0], J_0 the rotor's analytic inertia Jacobian
+    (n Omega)^2 M per harmonic (receptance.inertia_jacobian), corrected by the multi-secant
+    least-change update over the run's history (generalized Broyden):
+
+        P = P_0 + (dF - P_0 dZ) dZ^+,   dZ = [z_k - z_i], dF = [f_k - f_i]
+
+    (dZ^+ the pseudo-inverse, on QR-filtered columns). The step is Newton's on the coupled
+    residual r(x) = H R(x) + c - x with that model:
+
+        (I - H J) dx = (x~_k - x_k) + H G (u_{k+1} - u_k),   x_{k+1} = x_k + dx
+
+    where u_{k+1} is the trim's own proposal. With the exact J it is Newton's method; the
+    prior carries the large eigenvalues of the added-mass instability (the rotor's inertia
+    against the light hub), so the secant part only learns the blades' dynamics and
+    aerodynamics, a small correction.
+    """
+
+    name = "receptance-qn"
+    uses_loads = True
+    MAX_REJECTIONS = 4
+
+    def __init__(self, receptance, rotor_jacobian0: np.ndarray, filter_eps: float = 1e-10,
+                 rotor_jacobian=None, refresh_rate: float = REFRESH_RATE):
+        super().__init__()
+        self.receptance = receptance
+        self.J0 = np.asarray(rotor_jacobian0, dtype=float)
+        self.filter_eps = float(filter_eps)
+        # rotor_jacobian(): the rotor's own derivative at its last evaluation (the rotor FMU's
+        # fmi2GetDirectionalDerivative), or None; taken at the first iteration and again
+        # when an iteration cuts the residual by less than refresh_rate
+        self.rotor_jacobian = rotor_jacobian
+        self.refresh_rate = float(refresh_rate)
+        self.jacobians = 0       # rotor Jacobians taken
+        self.model_error = 0.0   # largest |H f + c - x~| / |x~| seen (0 for an affine fuselage)
+        self._z: list[np.ndarray] = []
+        self._f: list[np.ndarray] = []
+        self._res: list[float] = []
+        self._best = None        # (x, ||x~ - x||) of the best (last accepted) iterate
+        self._direction, self._alpha = None, 1.0   # its Newton direction and the step taken
+        self._rejections = 0     # rejections in a row
+        self.rejected = 0        # iterates rejected by the globalization
+        self.retreats = 0        # rotor failures stepped back from
+
+    def initialize(self, x0):
+        self._z, self._f, self._res = [], [], []
+        self._best = None
+        self._rejections = 0
+
+    def _refresh(self, slow: bool) -> None:
+        """Take the rotor's Jacobian (at the evaluation just made) as the new prior and restart
+        the secant history: at the first iteration and when the iteration is slow."""
+        if self.rotor_jacobian is None or not (self.jacobians == 0 or slow):
+            return
+        J = self.rotor_jacobian()
+        if J is None:
+            self.rotor_jacobian = None      # the FMU has none: the analytic prior stays
+            return
+        self.J0 = J
+        self.jacobians += 1
+        self._z, self._f = self._z[-1:], self._f[-1:]
+
+    def perform(self, x, x_tilde, loads=None, u=None, u_next=None):
+        if loads is None:
+            raise ValueError("receptance-qn needs the hub loads of the evaluation")
+        rec = self.receptance
+        idx = rec.index
+        x = np.asarray(x, dtype=float)
+        xt = np.asarray(x_tilde, dtype=float)
+        xa, xta = x.ravel()[idx], xt.ravel()[idx]
+        fa = np.asarray(loads, dtype=float).ravel()[idx]
+        u = np.zeros(0) if u is None else np.asarray(u, dtype=float)
+        du = np.zeros(0) if u_next is None else np.asarray(u_next, dtype=float) - u
+        self.model_error = max(self.model_error, rec.check(loads, xt))
+        self._z.append(np.concatenate([xa, u]))
+        self._f.append(fa)
+        r = xta - xa
+        norm = float(np.linalg.norm(r))
+        self._res.append(norm / max(float(np.linalg.norm(xta)), 1e-300))
+        self.relaxation = None  # a quasi-Newton step has no scalar factor
+        # globalization (without trim, whose control steps change the residual too): a
+        # backtracking line search on ||x~ - x|| along the Newton direction of the best
+        # iterate; after MAX_REJECTIONS halvings the iterate is taken anyway (a watchdog)
+        if (u.size == 0 and self._best is not None and not norm < self._best[1]
+                and self._rejections < self.MAX_REJECTIONS):
+            self.rejected += 1
+            self._rejections += 1
+            self._alpha *= 0.5
+            return self._full(x, self._best[0] + self._alpha * self._direction)
+        slow = self._best is not None and norm > self.refresh_rate * self._best[1]
+        self._best = (xa, norm)
+        self._rejections = 0
+        self._refresh(slow)
+        na, nu = xa.size, u.size
+        P = np.hstack([self.J0, np.zeros((na, nu))])
+        if len(self._z) > 1:
+            z = self._z[-1]
+            dZ = np.column_stack([z - zi for zi in self._z[:-1]])
+            dF = np.column_stack([fa - fi for fi in self._f[:-1]])
+            keep = independent_columns(dZ, self.filter_eps)
+            dZ, dF = dZ[:, keep], dF[:, keep]
+            # P dZ = dF on the kept columns, least change from the prior: (dF - P dZ) dZ^+
+            P = P + (dF - P @ dZ) @ np.linalg.pinv(dZ, rcond=1e-12)
+        J, G = P[:, :na], P[:, na:]
+        rhs = r + (rec.H @ (G @ du) if nu else 0.0)
+        A = np.eye(na) - rec.H @ J
+        try:
+            d = np.linalg.solve(A, rhs)
+        except np.linalg.LinAlgError:
+            d = np.linalg.lstsq(A, rhs, rcond=None)[0]
+        self._direction, self._alpha = d, 1.0
+        return self._full(x, xa + d)
+
+    def _full(self, x, active) -> np.ndarray:
+        out = np.zeros(x.size)
+        out[self.receptance.index] = active
+        return out.reshape(x.shape)
+
+    def retreat(self, x_failed) -> np.ndarray:
+        """The next iterate after the rotor could not be evaluated at x_failed (its own periodic
+        solve failed there): halfway back to the best iterate (or to the start)."""
+        idx = self.receptance.index
+        xf = np.asarray(x_failed, dtype=float)
+        base = self._best[0] if self._best is not None else np.zeros(idx.size)
+        self.retreats += 1
+        return self._full(xf, base + 0.5 * (xf.ravel()[idx] - base))
+
+    def converged(self):
+        self._z, self._f, self._res = [], [], []
+        self._best = None
 
 
 def make_acceleration(name: str, relaxation: float) -> Acceleration:
@@ -165,4 +310,7 @@ def make_acceleration(name: str, relaxation: float) -> Acceleration:
         return Aitken(relaxation)
     if name == "iqn-ils":
         return IQNILS(relaxation)
+    if name == "receptance-qn":
+        raise ValueError("receptance-qn needs the fuselage's receptance: build it with "
+                         "ReceptanceQN(receptance.probe(...), J0)")
     raise ValueError(f"unknown acceleration {name!r}")

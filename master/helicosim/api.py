@@ -127,6 +127,21 @@ def obtain_fmus(scenario: Scenario, fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None):
     return rotor, fuselage
 
 
+def _receptance_qn(rotor, fuselage, model: str, omega: float, n: int, mask, log, use_fmu: bool):
+    """The receptance quasi-Newton (docs/coupling.md): the fuselage's receptance probed
+    through FMI, the prior rotor Jacobian from the rotor's inertia outputs."""
+    from . import interface_inertia, receptance
+    from .acceleration import ReceptanceQN
+
+    rec = receptance.probe(fuselage, n, mask)
+    inertia = (interface_inertia.rotor_inertia(rotor.fmu) if model != "none" else np.zeros((6, 6)))
+    log.metadata("helicosim.receptance", {
+        "probes": str(rec.probes), "seconds": f"{rec.seconds:.6f}", "rotor_inertia": model,
+        "M": json.dumps(inertia.tolist())})
+    return ReceptanceQN(rec, receptance.inertia_jacobian(inertia, omega, n, rec.index),
+                        rotor_jacobian=(lambda: rotor.jacobian(rec.index)) if use_fmu else None)
+
+
 def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None, summary=None,
         fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None, should_stop: Callable[[], bool] | None = None,
         cwd=None, junction0=None) -> RunResult:
@@ -135,7 +150,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
     `junction0`: the partition iteration's initial junction motion ((6, 2N+1) coefficients,
     e.g. a neighbouring point's `RunResult.junction`: a warm start); None starts from the
     undeformed junction (ignored in rigid-hub)."""
-    from helicosim_fmi import fourier
+    from helicosim_fmi import contract, fourier
 
     from . import interface_inertia
     from .acceleration import make_acceleration
@@ -198,6 +213,15 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
                                                      rotor_fmu_, fuselage_path)
         if split:
             params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
+        qn = scenario["coupling.acceleration"] == "receptance-qn" and fuselage_path is not None
+        qn_model = scenario["coupling.rotor_inertia"] if qn and not split else "none"
+        if qn_model != "none" and not rotor_fmu_.has(contract.rotor_inertia_names()[0]):
+            qn_model = "none"           # a rotor FMU without rotor.inertia.*: a zero prior
+        if qn_model != "none" and qn_model != "rigid-body":
+            if rotor_fmu_.has(contract.ROTOR_INERTIA_MODEL):
+                params[contract.ROTOR_INERTIA_MODEL] = qn_model
+            else:
+                qn_model = "none"
         used = rotor_fmu_.set_parameters(params)
         log.metadata("helicosim.rotor_parameters", {
             "set": json.dumps(sorted(used)),
@@ -232,9 +256,13 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             trim = TrimNewton(spec, {k: scenario[k] for k in CONTROLS})
         mask = (fourier.blade_passage_mask(n, blades) if scenario["coupling.filter"] == "blade-passage"
                 else None)
+        if qn:
+            acceleration = _receptance_qn(rotor, fuselage, qn_model, omega, n, mask, log,
+                                          scenario["coupling.rotor_jacobian"] == "fmu")
+        else:
+            acceleration = make_acceleration(scenario["coupling.acceleration"], scenario["coupling.relaxation"])
         scheme = PartitionIteration(
-            rotor, fuselage,
-            make_acceleration(scenario["coupling.acceleration"], scenario["coupling.relaxation"]),
+            rotor, fuselage, acceleration,
             RelativeChange(tol), scenario["coupling.max_iterations"],
             callback=on_iteration, should_stop=should_stop, harmonic_mask=mask, trim=trim,
             trim_callback=lambda entry: log.trim_iteration(entry, (entry["iteration"] - 1) * period),

@@ -64,10 +64,13 @@ class _FmuKind:
     base_class: str        # slave base class in <package>.fmu_slave
     model_prefix: str      # FMU model name prefix
     documentation: Path    # folder copied to the FMU's documentation/
+    # the slave has get_directional_derivative (the native loader forwards
+    # fmi2GetDirectionalDerivative to it; modelDescription providesDirectionalDerivative)
+    directional_derivative: bool = False
 
 
 ROTOR = _FmuKind(ROTOR_DIR / "helicosim_rotor", "helicosim_rotor", "RotorSlave",
-                 "HelicosimRotor", ROTOR_DIR / "documentation")
+                 "HelicosimRotor", ROTOR_DIR / "documentation", directional_derivative=True)
 FUSELAGE = _FmuKind(FUSELAGE_DIR / "helicosim_fuselage", "helicosim_fuselage",
                     "FuselageSlave", "HelicosimFuselage", FUSELAGE_DIR / "documentation")
 
@@ -201,8 +204,18 @@ def native_wrapper(cache_dir: str | os.PathLike) -> Path:
     return out
 
 
-def _repack(built: Path, name: str, wrapper: Path | None, env: dict) -> None:
-    """Replace the linux64 binary by `wrapper` (if given) and add resources/python_env.json."""
+def _provide_directional_derivative(xml: bytes) -> bytes:
+    """modelDescription.xml with providesDirectionalDerivative="true" on <CoSimulation>."""
+    text = xml.decode("utf-8")
+    if "providesDirectionalDerivative" not in text:
+        text = text.replace("<CoSimulation ", '<CoSimulation providesDirectionalDerivative="true" ', 1)
+    return text.encode("utf-8")
+
+
+def _repack(built: Path, name: str, wrapper: Path | None, env: dict,
+            directional_derivative: bool = False) -> None:
+    """Replace the linux64 binary by `wrapper` (if given) and add resources/python_env.json;
+    with the native wrapper, declare the slave's directional derivatives."""
     target = f"binaries/linux64/{name}.so"
     repacked = built.with_suffix(".repack")
     with zipfile.ZipFile(built) as src, zipfile.ZipFile(repacked, "w", zipfile.ZIP_DEFLATED) as dst:
@@ -211,7 +224,10 @@ def _repack(built: Path, name: str, wrapper: Path | None, env: dict) -> None:
                 continue
             if item.filename == "resources/python_env.json":
                 continue
-            dst.writestr(item, src.read(item.filename))
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml" and wrapper is not None and directional_derivative:
+                data = _provide_directional_derivative(data)
+            dst.writestr(item, data)
         if wrapper is not None:
             info = zipfile.ZipInfo(target, date_time=(2020, 1, 1, 0, 0, 0))
             info.external_attr = 0o755 << 16
@@ -285,7 +301,7 @@ def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> 
         built = tmp / "out" / f"{name}.fmu"
         if proc.returncode != 0 or not built.exists():
             raise BuildError(f"building {dest.name} failed:\n{proc.stdout}\n{proc.stderr}".strip())
-        _repack(built, name, wrapper, python_env())
+        _repack(built, name, wrapper, python_env(), kind.directional_derivative)
         partial = dest.with_suffix(".fmu.partial")
         shutil.copy2(built, partial)
         os.replace(partial, dest)   # never leave a half-written FMU under the final name

@@ -5,7 +5,9 @@ Serial (Gauss-Seidel) fixed-point scheme on the junction displacement coefficien
     (a)-(b) rotor FMU, periodic mode:    hub loads f_HF = R(x)      (one period of hub motion in)
     (c)     fuselage FMU, periodic mode: x_tilde   = F(f_HF)       (periodic response of eq. 32)
     (d)     residual = ||x_tilde - x|| / max(||x_tilde||, 1e-12)   (convergence.RelativeChange)
-            x <- acceleration.perform(x, x_tilde)                  (none / constant / Aitken)
+            x <- acceleration.perform(x, x_tilde)                  (none / constant / Aitken /
+                                                                    IQN-ILS; receptance-qn also
+                                                                    gets the hub loads f_HF)
 
 starting from the undeformed junction x_0 = 0, until the residual is below
 `coupling.tolerance` or `coupling.max_iterations` rotor+fuselage evaluations are spent.
@@ -36,6 +38,7 @@ import numpy as np
 
 from .acceleration import Acceleration
 from .convergence import RelativeChange
+from .errors import FmuError
 from helicosim_fmi import contract
 
 from .periodic_fmus import FuselagePeriodic, RotorPeriodic
@@ -170,6 +173,29 @@ class PartitionIteration:
         return self._result(False, "not-converged", "rigid hub", tr.spec.max_iterations, float("nan"),
                             [], [], hub, x, newton, t0)
 
+    RETREATS = 4    # halvings toward the best iterate when the rotor fails at an iterate
+
+    def _rotor_step(self, x: np.ndarray):
+        """(hub loads, x) of the rotor at x. With an acceleration that can step back
+        (receptance-qn), a rotor whose own periodic solve fails at x is rolled back
+        (fmi2SetFMUstate) and evaluated at the acceleration's retreat point instead."""
+        retreat = getattr(self.acceleration, "retreat", None)
+        if retreat is None:
+            return self._filter(self.rotor.step(x)), x
+        fmu = self.rotor.fmu
+        for attempt in range(self.RETREATS + 1):
+            state = fmu.get_state()
+            try:
+                return self._filter(self.rotor.step(x)), x
+            except FmuError:
+                if attempt == self.RETREATS:
+                    raise
+                fmu.set_state(state)
+                x = retreat(x)
+            finally:
+                fmu.free_state(state)
+        raise AssertionError("unreachable")
+
     def _filter(self, coefficients: np.ndarray) -> np.ndarray:
         return coefficients if self.mask is None else coefficients * self.mask
 
@@ -221,7 +247,7 @@ class PartitionIteration:
                 return self._result(False, "interrupted", "interrupted by the user", k - 1,
                                     hist[-1] if hist else float("nan"), hist, relax, hub,
                                     x_tilde, newton, t0)
-            hub = self._filter(self.rotor.step(x))  # (a)-(b)
+            hub, x = self._rotor_step(x)  # (a)-(b)
             problem = self._rotor_problem(newton)
             trim_res = self._trim_evaluate(x, hub) if self.trim is not None and not problem else None
             x_tilde = self._filter(self.fuselage.step(hub))  # (c)
@@ -256,10 +282,17 @@ class PartitionIteration:
                 u = self.trim.u
                 u_tilde = (self.trim.proposal(self.trim.vector(trim_res), self._trim_built)
                            if self.trim.jacobian is not None else u)
-                z = self.acceleration.perform(np.concatenate([x.ravel(), u]),
-                                              np.concatenate([x_tilde.ravel(), u_tilde]))
-                x = z[:nx].reshape(x.shape)
-                self.rotor.set_controls(self.trim.set_free(z[nx:]))
+                if getattr(self.acceleration, "uses_loads", False):
+                    # receptance-qn: the trim's own proposal for u, Newton for x given it
+                    x = self.acceleration.perform(x, x_tilde, loads=hub, u=u, u_next=u_tilde)
+                    self.rotor.set_controls(self.trim.set_free(u_tilde))
+                else:
+                    z = self.acceleration.perform(np.concatenate([x.ravel(), u]),
+                                                  np.concatenate([x_tilde.ravel(), u_tilde]))
+                    x = z[:nx].reshape(x.shape)
+                    self.rotor.set_controls(self.trim.set_free(z[nx:]))
+            elif getattr(self.acceleration, "uses_loads", False):
+                x = self.acceleration.perform(x, x_tilde, loads=hub)
             else:
                 x = self.acceleration.perform(x, x_tilde)
             relax.append(self.acceleration.relaxation)

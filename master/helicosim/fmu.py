@@ -198,6 +198,16 @@ class Fmu:
             return v.decode("utf-8") if isinstance(v, bytes) else v
         raise FmuError(self.role, "get", f"{name}: unsupported type {var.type}")
 
+    @property
+    def provides_directional_derivative(self) -> bool:
+        return bool(getattr(self.model_description.coSimulation, "providesDirectionalDerivative", False))
+
+    def directional_derivative(self, unknowns: list[int], knowns: list[int], seed) -> np.ndarray:
+        """fmi2GetDirectionalDerivative: d(unknowns)/d(knowns) . seed (value references)."""
+        out = self._call("fmi2GetDirectionalDerivative", self.slave.getDirectionalDerivative,
+                         list(unknowns), list(knowns), [float(v) for v in seed])
+        return np.asarray(out, dtype=float)
+
     # ------------------------------------------------------------------ lifecycle
     def initialize(self, start_time: float = 0.0) -> None:
         s = self.slave

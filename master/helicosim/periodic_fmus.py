@@ -88,6 +88,21 @@ class RotorPeriodic(PeriodicFmu):
             self.fmu.free_state(state)
         return out
 
+    def jacobian(self, index: np.ndarray) -> np.ndarray | None:
+        """d(hub-load coefficients)/d(junction coefficients) on the flat coefficient indices
+        `index` of the (6, 2N+1) layout, at the last step's solution, from the FMU's
+        fmi2GetDirectionalDerivative (one call per column); None when the FMU does not
+        provide directional derivatives."""
+        if not self.fmu.provides_directional_derivative:
+            return None
+        known = [self.fmu.variables[nm].valueReference for nm in self._in.names]
+        unknown = [self.fmu.variables[self._out.names[i]].valueReference for i in index]
+        cols = [known[i] for i in index]
+        J = np.empty((len(index), len(index)))
+        for j, vr in enumerate(cols):
+            J[:, j] = self.fmu.directional_derivative(unknown, [vr], [1.0])
+        return J
+
     def newton_status(self) -> dict:
         """The rotor's own periodic solve: Newton iterations, residual, converged (if offered)."""
         out = {}

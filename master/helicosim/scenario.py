@@ -46,7 +46,19 @@ MASTER_KEYS: tuple[Key, ...] = (
     Key("coupling.max_iterations", "integer", "", 30, "partition iterations before giving up (exit 3)",
         check=at_least(1)),
     Key("coupling.acceleration", "string", "", "aitken", "coupling acceleration",
-        choices=("none", "constant", "aitken", "iqn-ils")),
+        choices=("none", "constant", "aitken", "iqn-ils", "receptance-qn")),
+    Key("coupling.rotor_inertia", "string", "", "rigid-body",
+        "receptance-qn only: the rotor inertia of its initial rotor Jacobian (n Omega)^2 M "
+        "(hub.inertia_model of the rotor FMU: `rigid-body`, `blade-passage`, `instantaneous`; "
+        "`none`: start from a zero Jacobian); ignored when coupling.interface_inertia moves that "
+        "inertia to the fuselage (docs/coupling.md)",
+        choices=("rigid-body", "blade-passage", "instantaneous", "none")),
+    Key("coupling.rotor_jacobian", "string", "", "fmu",
+        "receptance-qn only: `fmu`: the rotor FMU's own derivative of its periodic map "
+        "(fmi2GetDirectionalDerivative) at the first iteration and whenever an iteration cuts the "
+        "residual by less than 10x, the inertia prior (coupling.rotor_inertia) where the FMU has "
+        "none; `secant`: the inertia prior and secant updates only (docs/coupling.md)",
+        choices=("fmu", "secant")),
     Key("coupling.relaxation", "real", "", 0.5,
         "relaxation factor of `constant`; initial factor of `aitken`",
         check=between(0.0, 2.0, lo_open=True, hi_open=True)),

@@ -233,6 +233,72 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         sc["thrust"], sc["inflow_induced"] = sol.thrust, sol.lambda_i
         sc["inflow_ratio"], sc["mu"] = sol.lambda_total, sol.mu
 
+    # -- fmi2GetDirectionalDerivative (the native loader forwards it; docs/coupling.md) ------
+    def _periodic_slots(self):
+        """{value reference: (component, slot)} of the junction.periodic.* inputs and of the
+        hub.periodic.* outputs."""
+        if not hasattr(self, "_dd_slots"):
+            by_name = {v.name: vr for vr, v in self.vars.items()}
+            inp = {by_name[nm]: (i, j) for i, c in enumerate(contract.JUNCTION)
+                   for j, nm in enumerate(contract.slot_names(contract.junction_periodic(c)))}
+            out = {by_name[nm]: (i, j) for i, L in enumerate(contract.HUB_LOADS)
+                   for j, nm in enumerate(contract.slot_names(contract.hub_periodic(L)))}
+            self._dd_slots = (inp, out)
+        return self._dd_slots
+
+    def get_directional_derivative(self, unknowns, knowns, seed):
+        """d(hub.periodic.* outputs)/d(junction.periodic.* inputs) . seed at the last periodic
+        doStep's solution (hub_sensitivity.py): the derivative of the rotor's periodic map,
+        paper section 3 (b). Only those outputs and inputs, and only in the periodic mode."""
+        s, m = self._s, self._model
+        if m is None or s["mode"] != "periodic":
+            raise RuntimeError("directional derivatives exist in the periodic mode, after initialization")
+        inp, out = self._periodic_slots()
+        S = np.zeros((6, NCOEF))
+        for vr, dv in zip(knowns, seed):
+            if vr in inp:
+                S[inp[vr]] += dv
+            elif dv != 0.0:
+                raise ValueError(f"no derivative with respect to {self.vars[vr].name} "
+                                 "(only junction.periodic.* inputs)")
+        bad = [vr for vr in unknowns if vr not in out]
+        if bad:
+            raise ValueError(f"no derivative of {self.vars[bad[0]].name} (only hub.periodic.* outputs)")
+        seed_n = fourier.unpack(S, m.N)
+        J, cols = self._rotor_jacobian()
+        flat = seed_n.ravel()
+        if np.any(np.delete(flat, cols) != 0.0):
+            raise ValueError("the rotor was solved with the one-blade reduction: derivatives exist only "
+                             "along blade-passage harmonics of the junction motion")
+        dF = (J @ flat[cols]).reshape(6, -1)
+        if s["inertia_removed"]:        # the exchanged loads carry + M a_junction
+            dF = dF + s["inertia"] @ fourier.derivative(seed_n, m.omega, 2)
+        dF = fourier.pack(dF)
+        return [float(dF[out[vr]]) for vr in unknowns]
+
+    def _rotor_jacobian(self) -> np.ndarray:
+        """The whole derivative (6 (2N+1))^2 of the last periodic solution, built at the first
+        request (one batched evaluation: a host asks one direction per call) and kept until
+        the next solve. With the one-blade reduction only the blade-passage columns exist
+        (a seed along the others fails loudly instead of giving a wrong answer). Returns
+        (J on those columns, their flat indices)."""
+        m = self._model
+        ctx = m._sensitivity
+        if ctx is None:
+            raise RuntimeError("no converged periodic solution to differentiate (make a periodic doStep first)")
+        cached = getattr(self, "_jacobian_cache", None)
+        if cached is not None and cached[0] is ctx:
+            return cached[1]
+        ncoef = 1 + 2 * m.N
+        keep = (np.tile(fourier.blade_passage_mask(m.N, m.nb) != 0, 6) if ctx.solved_blades != m.nb
+                else np.ones(6 * ncoef, dtype=bool))
+        cols = np.flatnonzero(keep)
+        seeds = np.zeros((cols.size, 6 * ncoef))
+        seeds[np.arange(cols.size), cols] = 1.0
+        J = m.hub_load_sensitivity(seeds.reshape(-1, 6, ncoef)).reshape(cols.size, -1).T
+        self._jacobian_cache = (ctx, (J, cols))
+        return J, cols
+
     def _hub_now(self) -> HubMotion:
         s = self._s
         d, v, a = s["j_disp"], s["j_vel"], s["j_acc"]

@@ -31,6 +31,7 @@ from .aero.quasi_steady import Airfoil
 from .blade.base import BladeEnvironment, Controls, RotorContext
 from .blade.rigid import RigidBlade
 from .fmi import contract, fourier
+from .hub_sensitivity import SensitivityContext, periodic_sensitivity
 from .inflow import InflowModel
 from .kinematics import HubMotion, frame_kinematics
 from .parameters import validate
@@ -118,6 +119,7 @@ class RotorModel:
         self._linearization = {}        # last converged Linearization, per number of solved blades
         self.use_blade_symmetry = True  # solve one blade when the hub motion allows (solve_periodic)
         self.transient = None
+        self._sensitivity = None        # hub_sensitivity.SensitivityContext of the last periodic solve
 
     CONTROL_KEYS = ("flight.theta0", "flight.theta1c", "flight.theta1s", "flight.shaft_tilt")
 
@@ -240,6 +242,10 @@ class RotorModel:
             # kept without its linear-solver closures (they hold this call's problem): plain
             # data, no reference cycles through the model
             self._linearization = {ns: res.linearization.rebound()}
+        # what the derivative of this solve needs (hub_sensitivity.py); None after a failure
+        self._sensitivity = (SensitivityContext(problem, res.linearization, junction.copy(), res.q.copy(),
+                                                float(np.real(res.lambda0)), ns)
+                             if res.success and res.linearization is not None else None)
         if sym and nb > 1:
             res.q, res.qd, res.qdd = (blade_symmetry.all_blades(a[0], nb) for a in (res.q, res.qd, res.qdd))
         if res.success:
@@ -336,12 +342,26 @@ class RotorModel:
                 "observables": obs, "azimuth": float(np.mod(self.omega * st["t"], 2 * np.pi))}
 
     # -- state ------------------------------------------------------------------------
+    def hub_load_sensitivity(self, seeds: np.ndarray) -> np.ndarray:
+        """d(hub-load coefficients)/d(junction coefficients) along seeds (k, 6, 2N+1) (or one
+        seed (6, 2N+1)), at the last periodic solution (hub_sensitivity.py); same shape."""
+        if self._sensitivity is None:
+            raise RuntimeError("no converged periodic solution to differentiate (make a periodic doStep first)")
+        seeds = np.asarray(seeds, dtype=float)
+        if seeds.ndim == 2:
+            return periodic_sensitivity(self, self._sensitivity, seeds[None])[0]
+        return periodic_sensitivity(self, self._sensitivity, seeds)
+
     def get_state(self):
-        """A snapshot of what carries from one solve to the next (solver_state.py)."""
-        return solver_state.snapshot(self)
+        """A snapshot of what carries from one solve to the next (solver_state.py), with the
+        last solve's derivative context (immutable, shared)."""
+        state = solver_state.snapshot(self)
+        state["sensitivity"] = self._sensitivity
+        return state
 
     def set_state(self, state):
         solver_state.restore(self, state)
+        self._sensitivity = state.get("sensitivity")
 
 
 __all__ = ["RotorModel", "PeriodicSolution", "build_blade"]
