@@ -206,7 +206,7 @@ class ReceptanceQN(Acceleration):
         self._z: list[np.ndarray] = []
         self._f: list[np.ndarray] = []
         self._res: list[float] = []
-        self._best = None        # (x, ||x~ - x||) of the best (last accepted) iterate
+        self._best = None        # (x, ||x~ - x||, x~ - x) of the best (last accepted) iterate
         self._direction, self._alpha = None, 1.0   # its Newton direction and the step taken
         self._rejections = 0     # rejections in a row
         self.rejected = 0        # iterates rejected by the globalization
@@ -248,19 +248,43 @@ class ReceptanceQN(Acceleration):
         norm = float(np.linalg.norm(r))
         self._res.append(norm / max(float(np.linalg.norm(xta)), 1e-300))
         self.relaxation = None  # a quasi-Newton step has no scalar factor
-        # globalization (without trim, whose control steps change the residual too): a
-        # backtracking line search on ||x~ - x|| along the Newton direction of the best
-        # iterate; after MAX_REJECTIONS halvings the iterate is taken anyway (a watchdog)
-        if (u.size == 0 and self._best is not None and not norm < self._best[1]
-                and self._rejections < self.MAX_REJECTIONS):
+        # globalization (without trim, whose control steps change the residual too): an
+        # iterate that does not lower ||x~ - x|| below the best one is rejected. The next trial
+        # starts again from the best iterate: with the rotor's Jacobian, along half the last
+        # step (backtracking); with the secant model only, along the Newton direction of the
+        # model that now knows the rejected point, or along half the last step when that
+        # proposal is the rejected step again (the model was right, the step too long). After
+        # MAX_REJECTIONS in a row the iterate is taken anyway (a watchdog).
+        rejected = (u.size == 0 and self._best is not None and not norm < self._best[1]
+                    and self._rejections < self.MAX_REJECTIONS)
+        if rejected:
             self.rejected += 1
             self._rejections += 1
+            base, rbase = self._best[0], self._best[2]
+        else:
+            slow = self._best is not None and norm > self.refresh_rate * self._best[1]
+            self._best = (xa, norm, r)
+            self._rejections = 0
+            self._refresh(slow)
+            base, rbase = xa, r
+        if rejected and self.rotor_jacobian is not None:
+            # the direction came from the rotor's own Jacobian at the best iterate: keep it
+            # and backtrack (secant pairs from far trial points would only blur it)
             self._alpha *= 0.5
-            return self._full(x, self._best[0] + self._alpha * self._direction)
-        slow = self._best is not None and norm > self.refresh_rate * self._best[1]
-        self._best = (xa, norm)
-        self._rejections = 0
-        self._refresh(slow)
+            return self._full(x, base + self._alpha * self._direction)
+        d = self._newton_direction(xa, fa, u, du, rbase)
+        if rejected:
+            tried = self._alpha * self._direction
+            if np.linalg.norm(d - tried) <= 0.1 * np.linalg.norm(tried):
+                self._alpha *= 0.5
+                return self._full(x, base + self._alpha * self._direction)
+        self._direction, self._alpha = d, 1.0
+        return self._full(x, base + d)
+
+    def _newton_direction(self, xa, fa, u, du, r) -> np.ndarray:
+        """(I - H J) d = r + H G du with the prior and the multi-secant correction over the
+        history since the last rotor Jacobian."""
+        rec = self.receptance
         na, nu = xa.size, u.size
         P = np.hstack([self.J0, np.zeros((na, nu))])
         if len(self._z) > 1:
@@ -275,11 +299,9 @@ class ReceptanceQN(Acceleration):
         rhs = r + (rec.H @ (G @ du) if nu else 0.0)
         A = np.eye(na) - rec.H @ J
         try:
-            d = np.linalg.solve(A, rhs)
+            return np.linalg.solve(A, rhs)
         except np.linalg.LinAlgError:
-            d = np.linalg.lstsq(A, rhs, rcond=None)[0]
-        self._direction, self._alpha = d, 1.0
-        return self._full(x, xa + d)
+            return np.linalg.lstsq(A, rhs, rcond=None)[0]
 
     def _full(self, x, active) -> np.ndarray:
         out = np.zeros(x.size)

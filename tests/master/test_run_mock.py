@@ -136,7 +136,7 @@ def test_divergent_case_exits_3_with_the_residual_history(mocks, write_scenario,
     assert len([1 for t, _, _ in read_messages(log) if t == "/coupling/iteration"]) == 6
 
 
-@pytest.mark.parametrize("acceleration", ["aitken", "iqn-ils"])
+@pytest.mark.parametrize("acceleration", ["aitken", "iqn-ils", "receptance-qn"])
 def test_accelerations_converge_where_plain_iteration_diverges(acceleration, mocks, write_scenario,
                                                                tmp_path, capsys):
     from master_testutil import B_DIVERGENT
@@ -146,7 +146,7 @@ def test_accelerations_converge_where_plain_iteration_diverges(acceleration, moc
                           "--mcap", tmp_path / "a.mcap"], capsys)
     assert code == 0, out + err
     s = json.loads(summ.read_text())
-    # the fixed point exists (1 - g b = -0.5); both schemes are exact secant/quasi-Newton
+    # the fixed point exists (1 - g b = -0.5); the schemes are exact secant/quasi-Newton
     # steps for this one-eigenvalue affine map, so they stop within a few iterations at
     # round-off; the relative step 1e-12 and |g b| = 1.5 bound the error by ~1e-11: 1e-9
     assert s["iterations"] <= 4
