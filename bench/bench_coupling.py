@@ -2,7 +2,7 @@
 structure side (docs/interface-inertia.md; issue 12).
 
 For each scenario: the rigid-hub run (the isolated rotor solve) and the coupled run for
-every acceleration (none = plain Gauss-Seidel, aitken, iqn-ils) and every placement of the
+every acceleration (none = plain Gauss-Seidel, aitken, iqn-ils, receptance-qn) and every placement of the
 rotor's inertia (coupling.interface_inertia = rotor | fuselage | fuselage-blade-passage |
 fuselage-instantaneous),
 all in one process with the same built FMUs, so the ratios coupled / rigid hub are
@@ -16,6 +16,8 @@ table. Asserts nothing.
     python bench/bench_coupling.py [--quick] [--set KEY=VALUE ...] [SCENARIO ...]
 
 --quick: the short elastic cases (4 elements, 24 steps/rev), as in the tests.
+--accelerations, --placements: subsets, e.g. issue 12's table:
+    python bench/bench_coupling.py --accelerations none,iqn-ils,receptance-qn --placements rotor
 """
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ import helicosim  # noqa: E402
 
 SCENARIOS = ["hover-rigid", "forward-rigid", "hover-shaft-only", "forward-shaft-only",
              "hover", "forward", "hover-stiff", "forward-stiff"]
-ACCELERATIONS = ("none", "aitken", "iqn-ils")
+ACCELERATIONS = ("none", "aitken", "iqn-ils", "receptance-qn")
 PLACEMENTS = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")
 
 
@@ -64,6 +66,10 @@ def main(argv=None):
     ap.add_argument("scenarios", nargs="*", default=SCENARIOS)
     ap.add_argument("--set", action="append", default=[], dest="sets")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--accelerations", default=",".join(ACCELERATIONS),
+                    help="comma-separated coupling.acceleration values (default: all)")
+    ap.add_argument("--placements", default=",".join(PLACEMENTS),
+                    help="comma-separated coupling.interface_inertia values (default: all)")
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "coupling.json"))
     args = ap.parse_args(argv)
     sets = list(args.sets)
@@ -79,14 +85,14 @@ def main(argv=None):
             base = ["coupling.max_iterations=60"] + extra
             rigid = one(path, base + ["configuration=rigid-hub"], fmu_dir, work)
             runs = {}
-            for acc in ACCELERATIONS:
-                for where in PLACEMENTS:
+            for acc in args.accelerations.split(","):
+                for where in args.placements.split(","):
                     runs[(acc, where)] = one(path, base + [f"coupling.acceleration={acc}",
                                                            f"coupling.interface_inertia={where}"], fmu_dir, work)
                     r = runs[(acc, where)]
                     print(f"  {name} {acc} {where}: {r['status']} {r.get('iterations')} it, "
                           f"{r['wall']:.2f} s", flush=True)
-            ref = runs[("iqn-ils", "rotor")]
+            ref = runs.get(("iqn-ils", "rotor"), next(iter(runs.values())))
             for (acc, where), r in runs.items():
                 row = {"scenario": name, "acceleration": acc, "interface_inertia": where,
                        "rigid_hub_wall": rigid["wall"], "ratio": r["wall"] / rigid["wall"],
@@ -98,11 +104,11 @@ def main(argv=None):
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"command": " ".join(["python", "bench/bench_coupling.py", *(argv or sys.argv[1:])]),
                                "sets": sets, "rows": rows}, indent=1) + "\n")
-    print(f"\n{'scenario':20s} {'accel':8s} {'inertia':24s} {'status':14s} {'it':>3s} {'wall s':>7s} "
+    print(f"\n{'scenario':20s} {'accel':13s} {'inertia':24s} {'status':14s} {'it':>3s} {'wall s':>7s} "
           f"{'rotor':>6s} {'fus':>6s} {'master':>6s} {'ratio':>6s} {'d(hub)':>8s}")
     for r in rows:
         d = r["hub_loads_vs_default"]
-        print(f"{r['scenario']:20s} {r['acceleration']:8s} {r['interface_inertia']:24s} {r['status']:14s} "
+        print(f"{r['scenario']:20s} {r['acceleration']:13s} {r['interface_inertia']:24s} {r['status']:14s} "
               f"{r.get('iterations', '-')!s:>3s} {r['wall']:7.2f} {r.get('rotor', float('nan')):6.2f} "
               f"{r.get('fuselage', float('nan')):6.2f} {r.get('master', float('nan')):6.2f} {r['ratio']:6.2f} "
               f"{'-' if d is None else f'{d:.1e}':>8s}")

@@ -259,6 +259,8 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         if qn:
             acceleration = _receptance_qn(rotor, fuselage, qn_model, omega, n, mask, log,
                                           scenario["coupling.rotor_jacobian"] == "fmu")
+        elif fuselage is None:       # rigid hub: no partition iteration to accelerate
+            acceleration = make_acceleration("none", scenario["coupling.relaxation"])
         else:
             acceleration = make_acceleration(scenario["coupling.acceleration"], scenario["coupling.relaxation"])
         scheme = PartitionIteration(

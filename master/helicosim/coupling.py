@@ -177,12 +177,13 @@ class PartitionIteration:
 
     def _rotor_step(self, x: np.ndarray):
         """(hub loads, x) of the rotor at x. With an acceleration that can step back
-        (receptance-qn), a rotor whose own periodic solve fails at x is rolled back
-        (fmi2SetFMUstate) and evaluated at the acceleration's retreat point instead."""
+        (receptance-qn) and a rotor FMU that can roll back (canGetAndSetFMUstate), a rotor
+        whose own periodic solve fails at x is rolled back (fmi2SetFMUstate) and evaluated at
+        the acceleration's retreat point instead."""
         retreat = getattr(self.acceleration, "retreat", None)
-        if retreat is None:
-            return self._filter(self.rotor.step(x)), x
         fmu = self.rotor.fmu
+        if retreat is None or not fmu.can_roll_back:
+            return self._filter(self.rotor.step(x)), x
         for attempt in range(self.RETREATS + 1):
             state = fmu.get_state()
             try:

@@ -199,6 +199,11 @@ class Fmu:
         raise FmuError(self.role, "get", f"{name}: unsupported type {var.type}")
 
     @property
+    def can_roll_back(self) -> bool:
+        """The FMU declares canGetAndSetFMUstate (fmi2Get/SetFMUstate may be called)."""
+        return bool(getattr(self.model_description.coSimulation, "canGetAndSetFMUstate", False))
+
+    @property
     def provides_directional_derivative(self) -> bool:
         return bool(getattr(self.model_description.coSimulation, "providesDirectionalDerivative", False))
 

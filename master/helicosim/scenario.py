@@ -45,7 +45,10 @@ MASTER_KEYS: tuple[Key, ...] = (
         check=positive),
     Key("coupling.max_iterations", "integer", "", 30, "partition iterations before giving up (exit 3)",
         check=at_least(1)),
-    Key("coupling.acceleration", "string", "", "aitken", "coupling acceleration",
+    Key("coupling.acceleration", "string", "", "receptance-qn",
+        "coupling acceleration: `receptance-qn` (Newton on the interface with the fuselage's "
+        "probed receptance and the rotor FMU's directional derivatives), `iqn-ils`, `aitken`, "
+        "`constant`, `none` (plain Gauss-Seidel; docs/coupling.md)",
         choices=("none", "constant", "aitken", "iqn-ils", "receptance-qn")),
     Key("coupling.rotor_inertia", "string", "", "rigid-body",
         "receptance-qn only: the rotor inertia of its initial rotor Jacobian (n Omega)^2 M "

@@ -47,12 +47,12 @@ def test_scenario_as_text_and_as_dict_give_the_same_result(tmp_path):
 
 def test_progress_reports_start_and_iterations(tmp_path):
     events = []
-    res = helicosim.run(HOVER_RIGID, ["coupling.max_iterations=3"], progress=lambda e, d: events.append((e, d)),
+    res = helicosim.run(HOVER_RIGID, ["coupling.max_iterations=2"], progress=lambda e, d: events.append((e, d)),
                         mcap=tmp_path / "p.mcap", fmu_dir=FMUS)
-    assert events[0][0] == "start" and events[0][1]["acceleration"] == "iqn-ils"
+    assert events[0][0] == "start" and events[0][1]["acceleration"] == "receptance-qn"
     its = [d for e, d in events if e == "iteration"]
-    assert [d["iteration"] for d in its] == [1, 2, 3]
-    assert not res.converged and res.status == "not-converged" and len(res.residual_history) == 3
+    assert [d["iteration"] for d in its] == [1, 2]
+    assert not res.converged and res.status == "not-converged" and len(res.residual_history) == 2
 
 
 @pytest.mark.parametrize("text, key", [

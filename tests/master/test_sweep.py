@@ -100,13 +100,13 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
         assert summary["hub_loads"]["Fz"]["mean"] == row["hub.Fz.mean"]
     print("rows bitwise equal to the direct runs:", bitwise)
     # the warm-start hook: started at its own converged junction motion (a fixed point to the
-    # coupling tolerance), a point converges in a fraction of the cold iterations (not in one:
-    # the coupled map amplifies the 1e-6 error of the start by its large eigenvalues, the
-    # added-mass instability of docs/coupling.md) to the same answer
+    # coupling tolerance), a point converges in a fraction of the cold iterations, at most 2
+    # (not in one: the coupled map amplifies the 1e-6 error of the start by its large
+    # eigenvalues, the added-mass instability of docs/coupling.md) to the same answer
     cold = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / "cold.mcap", fmu_dir=FMUS)
     again = helicosim.run(FORWARD_RIGID, p.overrides, mcap=tmp_path / "again.mcap", fmu_dir=FMUS,
                           junction0=np.array(expect["junction"]))
-    assert again.converged and again.iterations <= cold.iterations // 3
+    assert again.converged and again.iterations <= max(2, cold.iterations // 3) and again.iterations < cold.iterations
     assert np.allclose(again.hub_loads, cold.hub_loads, rtol=0,
                        atol=1e-4 * np.abs(cold.hub_loads).max())
 
