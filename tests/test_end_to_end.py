@@ -125,7 +125,9 @@ def test_blade_passage_filter_does_not_change_the_answer(workdir):
     for name in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"):
         a, b = harmonics(runs["blade-passage"], name), harmonics(runs["none"], name)
         assert np.max(np.abs(a - b)) < 1e-6 * T, name
-    assert runs["blade-passage"]["iterations"] < runs["none"]["iterations"]
+    # never more iterations (IQN-ILS needs fewer: half the unknowns to learn; the receptance
+    # quasi-Newton, with the rotor's own Jacobian, the same)
+    assert runs["blade-passage"]["iterations"] <= runs["none"]["iterations"]
 
 
 @pytest.mark.parametrize("scenario", ["hover-shaft-only", "forward-shaft-only"])

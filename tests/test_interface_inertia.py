@@ -129,6 +129,7 @@ def test_periodic_answer_does_not_depend_on_where_the_inertia_sits(path, overrid
     for where in ("rotor", "fuselage"):
         runs[where] = helicosim.run(
             REPO / path, overrides + ["coupling.tolerance=1e-12", "coupling.max_iterations=150",
+                                      "coupling.acceleration=iqn-ils",   # the placement, not the scheme
                                       "solver.newton_tolerance=1e-13",
                                       f"coupling.interface_inertia={where}"],
             mcap=tmp_path / f"{where}.mcap", fmu_dir=fmu_dir)

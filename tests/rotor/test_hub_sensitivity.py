@@ -80,13 +80,21 @@ def test_batched_seeds_equal_single_seeds_and_zero_seed_is_zero():
     assert np.all(batch[3] == 0.0)
 
 
-def test_non_passage_seed_is_refused_with_the_one_blade_reduction():
-    m = model("scenarios/hover-rigid.toml")
-    m.solve_periodic(None)
-    seed = np.zeros((6, 2 * m.N + 1))
-    seed[2, 1] = 1.0                                   # 1/rev heave: breaks blade symmetry
-    with pytest.raises(ValueError, match="blade-passage"):
-        m.hub_load_sensitivity(seed)
+def test_non_passage_seed_after_a_one_blade_solve():
+    # a 1/rev heave breaks the blades' symmetry: the derivative takes every blade (an all-blade
+    # solve of the same solution), checked against differences of converged solves (which
+    # solve every blade themselves); the model's state is left as it was
+    m = model("scenarios/hover-rigid.toml", ["solver.newton_tolerance=1e-13"])
+    x0 = np.zeros((6, 2 * m.N + 1))
+    m.solve_periodic(x0)
+    assert m._sensitivity.solved_blades == 1
+    warm = m._warm[0].copy()
+    seed = np.zeros_like(x0)
+    seed[2, 1], seed[3, m.N + 2] = 1.0, 0.3          # 1/rev heave, 2/rev roll
+    d = m.hub_load_sensitivity(seed)
+    np.testing.assert_array_equal(m._warm[0], warm)
+    ref = solve_difference(m, x0, seed, 1e-5)
+    assert np.max(np.abs(d - ref)) <= 1e-5 * np.max(np.abs(ref))
 
 
 def test_no_solution_no_derivative():
@@ -111,15 +119,21 @@ def test_fmu_directional_derivative_equals_the_model(rotor_fmu):
         rot.step(np.zeros((6, 2 * n + 1)))
         idx = active_index(n, fourier.blade_passage_mask(n, nb))
         J_fmi = rot.jacobian(idx)
-        # a seed outside the blade-passage harmonics fails loudly (fmi2Error), one line
-        from helicosim.errors import FmuError
+        # a seed outside the blade-passage harmonics (1/rev x) is answered too
         vr = r.variables
-        with pytest.raises(FmuError, match="blade-passage"):
-            r.directional_derivative([vr[contract.hub_slot_names(n)[0]].valueReference],
-                                     [vr[contract.junction_slot_names(n)[1]].valueReference], [1.0])
+        hub_vrs = [vr[nm].valueReference for nm in contract.hub_slot_names(n)]
+        d_1rev = r.directional_derivative(hub_vrs, [vr[contract.junction_slot_names(n)[1]].valueReference], [1.0])
+        # a known that is not a junction.periodic.* input: one-line fmi2Error
+        from helicosim.errors import FmuError
+        with pytest.raises(FmuError, match="only junction.periodic"):
+            r.directional_derivative(hub_vrs[:1], [vr["flight.theta0"].valueReference], [1.0])
     m = RotorModel(validate({**{k: v for k, v in params.items() if k != "mode"}}))
     m.solve_periodic(np.zeros((6, 2 * n + 1)))
     seeds = np.zeros((idx.size, 6 * (2 * n + 1)))
     seeds[np.arange(idx.size), idx] = 1.0
     J_model = m.hub_load_sensitivity(seeds.reshape(-1, 6, 2 * n + 1)).reshape(idx.size, -1)[:, idx].T
     np.testing.assert_allclose(J_fmi, J_model, rtol=1e-10, atol=1e-10 * np.abs(J_model).max())
+    e = np.zeros((6, 2 * n + 1))
+    e[0, 1] = 1.0
+    d_model = m.hub_load_sensitivity(e).ravel()
+    np.testing.assert_allclose(d_1rev, d_model, rtol=1e-10, atol=1e-10 * np.abs(d_model).max())

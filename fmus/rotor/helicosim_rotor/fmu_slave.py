@@ -249,7 +249,9 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
     def get_directional_derivative(self, unknowns, knowns, seed):
         """d(hub.periodic.* outputs)/d(junction.periodic.* inputs) . seed at the last periodic
         doStep's solution (hub_sensitivity.py): the derivative of the rotor's periodic map,
-        paper section 3 (b). Only those outputs and inputs, and only in the periodic mode."""
+        paper section 3 (b). Only those outputs and inputs, and only in the periodic mode. A
+        seed that breaks the blades' symmetry after a one-blade solve costs one all-blade
+        solve (RotorModel.hub_load_sensitivity)."""
         s, m = self._s, self._model
         if m is None or s["mode"] != "periodic":
             raise RuntimeError("directional derivatives exist in the periodic mode, after initialization")
@@ -265,38 +267,37 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         if bad:
             raise ValueError(f"no derivative of {self.vars[bad[0]].name} (only hub.periodic.* outputs)")
         seed_n = fourier.unpack(S, m.N)
-        J, cols = self._rotor_jacobian()
         flat = seed_n.ravel()
-        if np.any(np.delete(flat, cols) != 0.0):
-            raise ValueError("the rotor was solved with the one-blade reduction: derivatives exist only "
-                             "along blade-passage harmonics of the junction motion")
+        J, cols = self._rotor_jacobian(all_columns=bool(np.any(np.delete(flat, self._passage_columns()) != 0.0)))
         dF = (J @ flat[cols]).reshape(6, -1)
         if s["inertia_removed"]:        # the exchanged loads carry + M a_junction
             dF = dF + s["inertia"] @ fourier.derivative(seed_n, m.omega, 2)
         dF = fourier.pack(dF)
         return [float(dF[out[vr]]) for vr in unknowns]
 
-    def _rotor_jacobian(self) -> np.ndarray:
-        """The whole derivative (6 (2N+1))^2 of the last periodic solution, built at the first
-        request (one batched evaluation: a host asks one direction per call) and kept until
-        the next solve. With the one-blade reduction only the blade-passage columns exist
-        (a seed along the others fails loudly instead of giving a wrong answer). Returns
-        (J on those columns, their flat indices)."""
+    def _passage_columns(self) -> np.ndarray:
+        m = self._model
+        return np.flatnonzero(np.tile(fourier.blade_passage_mask(m.N, m.nb) != 0, 6))
+
+    def _rotor_jacobian(self, all_columns: bool = False):
+        """The derivative of the last periodic solution on the blade-passage columns (all
+        columns if asked, or if the rotor solved every blade), built at the first request (one
+        batched evaluation: a host asks one direction per call) and kept until the next
+        solve. Returns (J on those columns, their flat indices)."""
         m = self._model
         ctx = m._sensitivity
         if ctx is None:
             raise RuntimeError("no converged periodic solution to differentiate (make a periodic doStep first)")
+        all_columns = all_columns or ctx.solved_blades == m.nb
         cached = getattr(self, "_jacobian_cache", None)
-        if cached is not None and cached[0] is ctx:
+        if cached is not None and cached[0] is ctx and (cached[2] or not all_columns):
             return cached[1]
         ncoef = 1 + 2 * m.N
-        keep = (np.tile(fourier.blade_passage_mask(m.N, m.nb) != 0, 6) if ctx.solved_blades != m.nb
-                else np.ones(6 * ncoef, dtype=bool))
-        cols = np.flatnonzero(keep)
+        cols = np.arange(6 * ncoef) if all_columns else self._passage_columns()
         seeds = np.zeros((cols.size, 6 * ncoef))
         seeds[np.arange(cols.size), cols] = 1.0
         J = m.hub_load_sensitivity(seeds.reshape(-1, 6, ncoef)).reshape(cols.size, -1).T
-        self._jacobian_cache = (ctx, (J, cols))
+        self._jacobian_cache = (ctx, (J, cols), all_columns)
         return J, cols
 
     def _hub_now(self) -> HubMotion:

@@ -47,6 +47,7 @@ class SensitivityContext:
     lambda0: float
     solved_blades: int        # 1 with the one-blade reduction, else N_b
     exact: object = None      # the Newton matrix at q itself, built on first use
+    all_blades: object = None  # the same solution with every blade solved (RotorModel)
 
     def __getstate__(self):
         # the residual closures do not pickle: a deserialized state has no derivative

@@ -345,12 +345,36 @@ class RotorModel:
     def hub_load_sensitivity(self, seeds: np.ndarray) -> np.ndarray:
         """d(hub-load coefficients)/d(junction coefficients) along seeds (k, 6, 2N+1) (or one
         seed (6, 2N+1)), at the last periodic solution (hub_sensitivity.py); same shape."""
-        if self._sensitivity is None:
+        ctx = self._sensitivity
+        if ctx is None:
             raise RuntimeError("no converged periodic solution to differentiate (make a periodic doStep first)")
         seeds = np.asarray(seeds, dtype=float)
-        if seeds.ndim == 2:
-            return periodic_sensitivity(self, self._sensitivity, seeds[None])[0]
-        return periodic_sensitivity(self, self._sensitivity, seeds)
+        one = seeds.ndim == 2
+        seeds = seeds[None] if one else seeds
+        if ctx.solved_blades != self.nb and not all(blade_symmetry.passage_harmonics_only(s, self.nb)
+                                                    for s in seeds):
+            ctx = self._all_blade_context(ctx)
+        out = periodic_sensitivity(self, ctx, seeds)
+        return out[0] if one else out
+
+    def _all_blade_context(self, ctx: SensitivityContext) -> SensitivityContext:
+        """The derivative context of the same solution with every blade solved: a seed that
+        breaks the blades' symmetry needs every blade's response. Solved once (from the
+        one-blade solution, so in one or two Newton iterations) and kept with `ctx`; the
+        model's state is left as it was."""
+        if getattr(ctx, "all_blades", None) is None:
+            state = self.get_state()
+            self.use_blade_symmetry = False
+            try:
+                sol = self.solve_periodic(ctx.junction)
+                full = self._sensitivity
+            finally:
+                self.use_blade_symmetry = True
+                self.set_state(state)
+            if not sol.success or full is None:
+                raise RuntimeError(f"the all-blade solve for the derivative failed: {sol.message}")
+            ctx.all_blades = full
+        return ctx.all_blades
 
     def get_state(self):
         """A snapshot of what carries from one solve to the next (solver_state.py), with the
