@@ -144,3 +144,125 @@ def inertia_matrix(entries):
         i, j = JUNCTION.index(a), JUNCTION.index(b)
         out[i, j] = out[j, i] = float(v)
     return out
+
+
+# -- descriptions and units of the contract's variables (docs/fmi-interface.md) -------------
+# Units in the schema's notation ("N m", "m/s^2", "" = dimensionless); helicosim_fmi.metadata
+# turns them into FMI unit names with unit definitions.
+JUNCTION_MEANING = {"x": "hub-centre displacement along x (aft), R0", "y": "hub-centre displacement "
+                    "along y (advancing side), R0", "z": "hub-centre displacement along z (up the shaft), R0",
+                    "rx": "hub rotation about x, R0", "ry": "hub rotation about y, R0",
+                    "rz": "hub rotation about z, R0"}
+HUB_LOAD_MEANING = {"Fx": "hub force along x (aft)", "Fy": "hub force along y (advancing side)",
+                    "Fz": "hub force along z (up the shaft; hover: +thrust)", "Mx": "hub moment about x",
+                    "My": "hub moment about y", "Mz": "hub moment about z"}
+_KIND_MEANING = {"disp": ("displacement", "rotation", "", ""), "vel": ("velocity", "angular velocity", "/s", "/s"),
+                 "acc": ("acceleration", "angular acceleration", "/s^2", "/s^2")}
+# blade quantity -> (meaning, unit) (docs/elastic-blade.md, "Observables")
+BLADE_QUANTITY_MEANING = {
+    "flap": ("flap angle at the root (precone + beta)", "rad"),
+    "lag": ("lag angle at the root (zeta)", "rad"),
+    "pitch": ("pitch-bearing angle (theta_p, controls included)", "rad"),
+    "tip_flap": ("elastic flap deflection w at the tip (blade frame, + up)", "m"),
+    "tip_lag": ("elastic lag deflection v at the tip (blade frame, + toward the leading edge)", "m"),
+    "mid_flap": ("elastic flap deflection w at mid-span", "m"),
+    "mid_lag": ("elastic lag deflection v at mid-span", "m"),
+    "tip_flap_acc": ("relative flap acceleration d2w/dt2 at the tip (blade frame)", "m/s^2"),
+    "tip_lag_acc": ("relative lag acceleration d2v/dt2 at the tip (blade frame)", "m/s^2"),
+    "mid_flap_acc": ("relative flap acceleration d2w/dt2 at mid-span", "m/s^2"),
+    "mid_lag_acc": ("relative lag acceleration d2v/dt2 at mid-span", "m/s^2"),
+    "tip_twist": ("elastic twist phi at the tip", "rad"),
+    "tip_flap_acc_abs": ("absolute acceleration at the tip along z1 (up the shaft)", "m/s^2"),
+    "tip_lag_acc_abs": ("absolute acceleration at the tip along y1 (toward the leading edge)", "m/s^2"),
+    "mid_flap_acc_abs": ("absolute acceleration at mid-span along z1", "m/s^2"),
+    "mid_lag_acc_abs": ("absolute acceleration at mid-span along y1", "m/s^2"),
+}
+ROTOR_OUTPUT_MEANING = {
+    "rotor.thrust": ("rotor thrust along z (periodic mode: the mean)", "N"),
+    "rotor.inflow_induced": ("induced inflow ratio lambda_i (mean)", ""),
+    "rotor.inflow_ratio": ("total inflow ratio lambda through the disk", ""),
+    "rotor.mu": ("advance ratio mu", ""),
+    "rotor.azimuth": ("azimuth psi of blade 1 (transient mode; psi = 0 downstream)", "rad"),
+    "periodic.residual": ("last periodic Newton correction norm of the rotor solve (dimensionless)", ""),
+    "periodic.newton_iterations": ("Newton iterations of the last periodic rotor solve", ""),
+    "periodic.converged": ("the last periodic rotor solve converged", ""),
+    "mode": ("'periodic': every doStep returns the steady periodic response (Fourier slots); "
+             "'transient': doStep marches in time (instantaneous variables)", ""),
+}
+
+
+def _unit_of(c: str, kind: str = "disp") -> str:
+    lin = c in ("x", "y", "z")
+    return ("m" if lin else "rad") + _KIND_MEANING[kind][2]
+
+
+def slot_meaning(slot: str) -> str | None:
+    """'mean' -> 'mean'; 'cos_3' -> 'cos 3psi coefficient' (psi = blade 1's azimuth)."""
+    if slot == "mean":
+        return "mean (0/rev coefficient)"
+    m = re.fullmatch(r"(cos|sin)_(\d+)", slot)
+    if m is None or not 1 <= int(m.group(2)) <= H_MAX:
+        return None
+    n = int(m.group(2))
+    return f"{m.group(1)} {'' if n == 1 else n}psi coefficient"
+
+
+def _inertia_unit(a: str, b: str) -> str:
+    rot = sum(c.startswith("r") for c in (a, b))
+    return ("kg", "kg m", "kg m^2")[rot]
+
+
+def describe(name: str) -> tuple[str, str] | None:
+    """(description, unit) of a contract variable name (unit in the schema's notation,
+    "" dimensionless), or None if `name` is not one of the contract's."""
+    if name in ROTOR_OUTPUT_MEANING:
+        return ROTOR_OUTPUT_MEANING[name]
+    if name in FUSELAGE_PARAMETERS:
+        unit = {"omega": "rad/s"}.get(name, "")
+        return FUSELAGE_PARAMETERS[name][1], unit
+    parts = name.split(".")
+    if name.startswith(("hub.periodic.", "junction.periodic.")) and len(parts) == 4:
+        slot = slot_meaning(parts[3])
+        if parts[0] == "hub" and parts[2] in HUB_LOADS and slot:
+            i = HUB_LOADS.index(parts[2])
+            return (f"periodic {HUB_LOAD_MEANING[parts[2]]} on the fuselage, R0, {slot}", HUB_LOAD_UNITS[i])
+        if parts[0] == "junction" and parts[2] in JUNCTION and slot:
+            return f"periodic {JUNCTION_MEANING[parts[2]]}, {slot}", _unit_of(parts[2])
+        return None
+    if parts[0] == "hub" and len(parts) == 2 and parts[1] in HUB_LOADS:
+        i = HUB_LOADS.index(parts[1])
+        return (f"instantaneous {HUB_LOAD_MEANING[parts[1]]} on the fuselage, R0 (transient mode)",
+                HUB_LOAD_UNITS[i])
+    if parts[0] == "junction" and len(parts) == 3 and parts[1] in JUNCTION_KINDS and parts[2] in JUNCTION:
+        lin, rot, _, _ = _KIND_MEANING[parts[1]]
+        what = JUNCTION_MEANING[parts[2]].replace("displacement", lin).replace("rotation", rot)
+        return f"instantaneous {what} (transient mode)", _unit_of(parts[2], parts[1])
+    if name.startswith(("rotor.inertia.", "junction.mass.")) and len(parts) == 3:
+        ab = parts[2].split("_")
+        if len(ab) == 2 and tuple(ab) in INERTIA_PAIRS:
+            if parts[0] == "rotor":
+                return (f"the rotor's inertia about the hub centre (hub.inertia_model), R0, entry "
+                        f"({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
+            return (f"lumped junction mass (the rotor's inertia moved to the fuselage), R0, entry "
+                    f"({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
+        return None
+    m = re.fullmatch(r"blade(\d+)\.(periodic\.)?([a-z_]+)(?:\.([a-z0-9_]+))?", name)
+    if m and 1 <= int(m.group(1)) <= MAX_BLADES and m.group(3) in BLADE_QUANTITY_MEANING:
+        meaning, unit = BLADE_QUANTITY_MEANING[m.group(3)]
+        k = int(m.group(1))
+        if m.group(2) and m.group(4):
+            slot = slot_meaning(m.group(4))
+            return (f"blade {k} {meaning}, periodic, {slot}", unit) if slot else None
+        if not m.group(2) and not m.group(4):
+            return f"blade {k} {meaning} (transient mode)", unit
+        return None
+    m = STATION_RE.match(name)
+    if m:
+        rest = name[m.end():].split(".")
+        s = m.group(1)
+        if len(rest) == 2 and rest[0] == "acc" and rest[1] in STATION_AXES:
+            return f"station '{s}' acceleration along {rest[1]}, R0 (transient mode)", "m/s^2"
+        if len(rest) == 3 and rest[0] == "periodic" and rest[1] in STATION_PERIODIC and slot_meaning(rest[2]):
+            return (f"station '{s}' periodic acceleration along {rest[1][1]}, R0, {slot_meaning(rest[2])}",
+                    "m/s^2")
+    return None

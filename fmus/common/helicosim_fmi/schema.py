@@ -5,7 +5,9 @@ helicosim/scenario.py); validation, default filling, the FMU's parameter declara
 the documentation's key table (docs/scenarios.md) are all derived from these lists.
 
 A value that is "not given" is None in Python; FMI has no None, so a key with no default
-declares the FMU start value it is documented with (`fmu_start`).
+declares the FMU start value it is documented with (`fmu_start`). A key with a default may
+declare an `fmu_start` too: the value the FMU takes when its host does not set the parameter
+(the rotor FMU alone flies the shipped hover), while a scenario keeps `default`.
 """
 from __future__ import annotations
 
@@ -33,7 +35,8 @@ class Key:
         per-entry keys, paths relative to the entry.
     default_doc: how the default is shown in the key table.
     fmu_start: the FMU parameter's start value where `default` is None (an FMI parameter
-        always has a value; the documentation says where it is unused).
+        always has a value; the documentation says where it is unused), or, beside a
+        default, the FMU's own value when its host does not set the parameter.
     """
 
     path: str
@@ -206,6 +209,8 @@ def encode(value) -> Any:
 # --------------------------------------------------------------------------- documentation
 
 def _fmt_default(k: Key) -> str:
+    if k.fmu_start is not None and k.default is not None and k.default_doc is None:
+        return f"{k.default!r} (FMU alone: {k.fmu_start!r})"
     if k.default_doc is not None:
         return k.default_doc
     if k.default is None:

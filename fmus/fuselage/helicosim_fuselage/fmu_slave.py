@@ -18,11 +18,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .airframe import load_airframe
-from .fmi import InputError, contract, fourier, slave_state
+from .fmi import InputError, contract, fourier, metadata, slave_state
 from .model import FuselageModel
 from .periodic import PeriodicSolver
 from .transient import NewmarkIntegrator
@@ -37,15 +37,21 @@ _FMI_TYPES = {"String": String, "Real": Real, "Integer": Integer}
 # compensates for it.
 
 
-class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
+OMEGA = 40.42               # default omega: the rotor's default speed [rad/s]
+_REV, _STEP = metadata.one_revolution(OMEGA, 64)
+
+
+class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
     author = "helicosim"
     log_prefix = "fuselage FMU: "
     description = "helicosim airframe (paper eq. 32): hub loads in, junction motion out"
+    # one revolution of 64 steps at the default omega, in mode "transient" (the start of `mode`)
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=_REV, step_size=_STEP)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.mode = "periodic"
-        self.omega = 40.42
+        self.mode = "transient"     # the master always sets it; alone: the DefaultExperiment
+        self.omega = OMEGA
         self.harmonics = H_MAX
         try:
             self.airframe = load_airframe(Path(self.resources) / "airframe.toml")

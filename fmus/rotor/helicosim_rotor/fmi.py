@@ -4,5 +4,6 @@ the subpackage `_fmi` (each FMU self-contained); in the source tree it is helico
 from importlib import import_module, util
 
 _shared = import_module(f"{__package__}._fmi" if util.find_spec(f"{__package__}._fmi") else "helicosim_fmi")
-contract, errors, fourier, schema, slave_state, toml_input = (getattr(_shared, m) for m in _shared.MODULES)
+contract, errors, fourier, schema, slave_state, toml_input = (getattr(_shared, m) for m in _shared.MODULES[:6])
+metadata = _shared.metadata
 InputError = errors.InputError

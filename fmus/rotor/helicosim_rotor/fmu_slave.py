@@ -21,14 +21,14 @@ from __future__ import annotations
 import traceback
 
 import numpy as np
-from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from .fmi import InputError, contract, fourier, slave_state
+from .fmi import InputError, contract, fourier, metadata, slave_state
 from .hub_inertia import effective_inertia, model_inertia
 from .kinematics import HubMotion
-from .parameters import KEYS, start_values, validate
+from .parameters import BY_NAME, KEYS, start_values, validate
 from .rotor import RotorModel
 
 H_MAX, MAX_BLADES = contract.H_MAX, contract.MAX_BLADES
@@ -40,15 +40,21 @@ SCALARS = (("rotor.thrust", "thrust"), ("rotor.inflow_induced", "inflow_induced"
            ("rotor.azimuth", "azimuth"), ("periodic.residual", "residual"))
 
 
-class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
+# DefaultExperiment: one revolution at the default rotor speed, in mode 'transient' (the
+# start of `mode`), at the rotor's default solver.steps_per_rev (docs/fmi-interface.md)
+_REV, _STEP = metadata.one_revolution(BY_NAME["rotor.omega"].default, BY_NAME["solver.steps_per_rev"].default)
+
+
+class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
     author = "helicosim"
     description = ("helicosim rotor: N_b blades (rigid or finite-element) in the rotating frame, "
                    "quasi-steady aerodynamics, inflow model, driven by hub motion (Xiong & Yu)")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=_REV, step_size=_STEP)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._s = {
-            "mode": "periodic",
+            "mode": "transient",        # the master always sets it; alone: the DefaultExperiment
             "params": start_values(),
             "given": set(),                 # parameters the host set
             "j_periodic": np.zeros((6, NCOEF)),
@@ -93,8 +99,8 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
                                         getter=lambda: float(arr[idx]),
                                         setter=lambda v: arr.__setitem__(idx, v)))
 
-        def arr_out(name, arr, idx):
-            self.register_variable(Real(name, causality=O, initial=Fmi2Initial.exact, start=0.0,
+        def arr_out(name, arr, idx, causality=O):
+            self.register_variable(Real(name, causality=causality, initial=Fmi2Initial.exact, start=0.0,
                                         getter=lambda: float(arr[idx])))
 
         for i, c in enumerate(contract.JUNCTION):
@@ -111,7 +117,9 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         for k in range(MAX_BLADES):
             for i, q in enumerate(OBSERVABLES):
                 for j, name in enumerate(contract.slot_names(contract.blade_periodic(k + 1, q))):
-                    arr_out(name, s["blade_periodic"], (k, i, j))
+                    # local, not output: read by name (fmi2GetReal), not recorded by default
+                    # by hosts that record every output (docs/fmi-interface.md)
+                    arr_out(name, s["blade_periodic"], (k, i, j), Fmi2Causality.local)
         for k in range(MAX_BLADES):
             for i, q in enumerate(OBSERVABLES):
                 arr_out(f"blade{k + 1}.{q}", s["blade"], (k, i))
@@ -152,6 +160,14 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
                 description="the rotor's inertia about the hub centre (hub.inertia_model), R0 [kg, kg m, kg m^2]",
                 getter=lambda i=i, j=j: float(s["inertia"][i, j])))
 
+    def _describe(self, name):
+        """(description, unit) of a rotor parameter: its schema key (metadata.Described)."""
+        key = BY_NAME.get(name)
+        if key is None:
+            return None
+        how = {"string-list": " (comma-separated)", "tables": " (JSON; \"\" = none)"}.get(key.kind, "")
+        return key.doc + how, key.unit
+
     # -- FMI calls --------------------------------------------------------------------
     # No exception may leave a slave method (slave_state.GuardedStep): errors are logged
     # and doStep returns False; a model that failed to build makes every doStep fail with
@@ -162,7 +178,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         s = self._s
         given = {name: s["params"][name] for name in s["given"]}
         for key in KEYS:
-            if key.default is None and key.path not in given and key.fmu_start is not None:
+            if key.path not in given and key.fmu_start is not None:
                 given[key.path] = key.fmu_start
         return validate(given)
 

@@ -66,6 +66,13 @@ def _default_km(v):
 # about 33.9 kg over 4.68 m -> 7.2 kg/m; twist about -12 deg over the span -> -0.2 rad
 # per unit r/R; NACA 0012-like section: lift slope 5.73/rad, cd0 0.01. The stiffnesses'
 # FMU start values are the shipped elastic blade's (scenarios/hover.toml).
+# The rotor FMU alone (a host that sets none of them) flies the shipped hover
+# (scenarios/hover-rigid.toml: the paper's section 5 (1) controls at theta_.75); every other
+# default already is that scenario's. Scenarios keep the key defaults (every shipped scenario
+# states these four keys).
+HOVER = {"flight.theta0": 0.15, "flight.theta1c": 0.2384e-2, "flight.theta1s": -0.3316e-2,
+         "flight.theta0_station": 0.75}
+
 KEYS: tuple[Key, ...] = (
     # [rotor]
     Key("rotor.blades", "integer", "", 3, "number of blades N_b",
@@ -148,15 +155,18 @@ KEYS: tuple[Key, ...] = (
     Key("rotor.root.precone", "real", "rad", 0.0, "precone (flap sense)"),
     Key("rotor.root.presweep", "real", "rad", 0.0, "presweep (+ toward the leading edge)"),
     # [flight]
-    Key("flight.theta0", "real", "rad", 0.0, "collective pitch (at r/R = `theta0_station`)"),
-    Key("flight.theta1c", "real", "rad", 0.0, "lateral cyclic (cos psi coefficient of pitch)"),
-    Key("flight.theta1s", "real", "rad", 0.0, "longitudinal cyclic (sin psi coefficient of pitch)"),
+    Key("flight.theta0", "real", "rad", 0.0, "collective pitch (at r/R = `theta0_station`)",
+        fmu_start=HOVER["flight.theta0"]),
+    Key("flight.theta1c", "real", "rad", 0.0, "lateral cyclic (cos psi coefficient of pitch)",
+        fmu_start=HOVER["flight.theta1c"]),
+    Key("flight.theta1s", "real", "rad", 0.0, "longitudinal cyclic (sin psi coefficient of pitch)",
+        fmu_start=HOVER["flight.theta1s"]),
     Key("flight.speed", "real", "m/s", 0.0, "flight speed V_F", check=nonnegative),
     Key("flight.shaft_tilt", "real", "rad", 0.0, "shaft tilt alpha_F, positive tilts the disk forward"),
     Key("flight.density", "real", "kg/m^3", 1.225, "air density rho (0 = vacuum)", check=nonnegative),
     Key("flight.theta0_station", "real", "", 0.0,
         "r/R at which theta0 applies (0: the axis, as in Johnson; 0.75: theta_.75)",
-        check=between(0.0, 1.0)),
+        check=between(0.0, 1.0), fmu_start=HOVER["flight.theta0_station"]),
     Key("flight.inflow.model", "string", "", "uniform", "induced inflow model",
         choices=("fixed", "uniform", "drees")),
     Key("flight.inflow.ratio", "real", "", 0.0, "induced inflow ratio lambda_i for `fixed`"),
@@ -271,5 +281,5 @@ def start_values() -> dict:
     """The rotor FMU's start value of every parameter (FMI-encoded): the defaults, derived
     ones derived from the others' defaults, and `fmu_start` where a key has no default."""
     v = validate({})
-    out = {k.path: schema.encode(k.fmu_start if v[k.path] is None else v[k.path]) for k in KEYS}
+    out = {k.path: schema.encode(k.fmu_start if k.fmu_start is not None else v[k.path]) for k in KEYS}
     return {name: "" if value is None else value for name, value in out.items()}  # no table: ""
