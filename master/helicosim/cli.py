@@ -163,6 +163,13 @@ def cmd_build(args) -> int:
     return EXIT_OK
 
 
+def cmd_export(args) -> int:
+    """`cosim export`: the scenario's transient system as DIR/helicosim.ssp (ssp_export.py)."""
+    from .ssp_export import export
+    print(export(args.scenario, args.output, args.set or [], fmu_dir=args.fmu_dir, rotor_fmu=args.rotor_fmu))
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- modes
 
 def is_airframe_file(tree: dict) -> bool:
@@ -354,6 +361,15 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("-o", "--output", default=str(DEFAULT_FMU_DIR), metavar="DIR",
                    help="output folder (default build/fmus)")
     b.set_defaults(func=cmd_build)
+
+    e = sub.add_parser("export", help="write the scenario's transient system as an SSP file (DIR/helicosim.ssp)")
+    e.add_argument("scenario", help="scenario TOML file")
+    e.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    e.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    e.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
+                   help="where the FMUs are built or reused")
+    e.add_argument("--rotor-fmu", metavar="PATH", help="use this rotor FMU instead of building one")
+    e.set_defaults(func=cmd_export)
 
     m = sub.add_parser("modes", help="blade modes of a scenario, or airframe modes of an airframe file")
     m.add_argument("path", help="scenario TOML or airframe TOML")

@@ -1,0 +1,231 @@
+"""`cosim export SCENARIO -o DIR`: the scenario's transient co-simulation as an SSP 1.0 system
+(docs/fmi-tools.md), for FMI tools that run SSP files (libcosim, ecos) or a script (fmpy).
+
+DIR/helicosim.ssp is a zip archive with
+- SystemStructure.ssd: the two components (resources/rotor.fmu, resources/fuselage.fmu),
+  the transient junction contract as connections (hub.<L> rotor -> fuselage,
+  junction.disp|vel|acc.<c> fuselage -> rotor), the scenario's parameter values inline
+  (ssd:ParameterBindings with an ssv:ParameterSet named "initial" per component), and the
+  DefaultExperiment: start 0, stop = transient.revolutions rotor periods, the step
+  2 pi / Omega / transient.steps_per_rev in libcosim's annotation
+  (osp:FixedStepAlgorithm baseStepSize, read by libcosim's SSP parser);
+- resources/rotor.fmu, resources/fuselage.fmu: the FMUs `cosim run` uses;
+- resources/helicosim-export.json: what the SSD cannot say (the coupling order the
+  scenario asks for, the inertia placement, M_rr, the scenario and its overrides).
+
+Both FMUs run in mode "transient". The rotor's inertia is moved to the fuselage
+(docs/interface-inertia.md): with coupling.interface_inertia = "fuselage",
+"fuselage-blade-passage" or "fuselage-instantaneous" that placement, otherwise (the default
+"rotor", which diverges in every third-party master) "fuselage-instantaneous", the stable
+placement measured there. M_rr is read from the rotor FMU initialized with the scenario's
+parameters (as `cosim run` does) and written as the fuselage's junction.mass.* values. The
+exchanged hub.<L> then exclude -M_rr a_junction: the physical hub loads are
+hub.<L> - (M_rr a_junction)_L (helicosim-export.json has M_rr).
+
+The SSP cannot choose the coupling order: libcosim's and ecos's fixed-step masters are
+Jacobi (every FMU steps with the others' outputs of the last communication point);
+examples/fmpy_cosim.py runs the same file in either order.
+"""
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from xml.etree.ElementTree import Element, SubElement, indent, register_namespace, tostring
+
+import numpy as np
+from helicosim_fmi import contract
+
+from .errors import InputError
+
+SSP_NAME = "helicosim.ssp"
+PARAMETER_SET = "initial"
+STABLE_PLACEMENT = "fuselage-instantaneous"
+NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+      "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "osp": "https://opensimulationplatform.com/SSP/OSPAnnotations"}
+_SSV_TYPE = {"Real": "ssv:Real", "Integer": "ssv:Integer", "Boolean": "ssv:Boolean", "String": "ssv:String"}
+
+
+def hub_names() -> list[str]:
+    return [f"hub.{L}" for L in contract.HUB_LOADS]
+
+
+def junction_names() -> list[str]:
+    return [f"junction.{k}.{c}" for k in contract.JUNCTION_KINDS for c in contract.JUNCTION]
+
+
+def connections() -> list[tuple[str, str, str, str]]:
+    """(start element, start connector, end element, end connector) of the transient
+    junction contract."""
+    return ([("rotor", n, "fuselage", n) for n in hub_names()]
+            + [("fuselage", n, "rotor", n) for n in junction_names()])
+
+
+def placement(scenario) -> str:
+    """The inertia placement of the exported system (module docstring)."""
+    p = scenario["coupling.interface_inertia"]
+    return p if p.startswith("fuselage") else STABLE_PLACEMENT
+
+
+def _value_text(typ: str, value) -> str:
+    if typ == "Real":
+        return repr(float(value))
+    if typ == "Integer":
+        return str(int(value))
+    if typ == "Boolean":
+        return "true" if value else "false"
+    return str(value)
+
+
+def _typed(path, values: dict) -> list[tuple[str, str, str]]:
+    """(name, FMI type, value text) of every non-None value, typed by the FMU's
+    modelDescription; a name the FMU lacks is an error (a wrong contract)."""
+    from fmpy import read_model_description
+    md = read_model_description(str(path), validate=False)
+    types = {v.name: v.type for v in md.modelVariables}
+    out = []
+    for name, value in values.items():
+        if value is None:
+            continue
+        if name not in types:
+            raise InputError(str(path), name, "the FMU has no such parameter")
+        out.append((name, types[name], _value_text(types[name], value)))
+    return out
+
+
+def rotor_inertia(rotor_path, params: dict) -> np.ndarray:
+    """M_rr of the rotor FMU initialized with `params` (the master's way)."""
+    from . import interface_inertia
+    from .fmu import Fmu
+    rotor = Fmu(rotor_path, role="rotor")
+    try:
+        rotor.set_parameters(params)
+        rotor.initialize(0.0)
+        return interface_inertia.rotor_inertia(rotor)
+    finally:
+        rotor.close()
+
+
+def system_parameters(scenario, rotor_path) -> dict:
+    """The exported system's settings: parameter values per component, step, stop time,
+    M_rr and the inertia placement."""
+    from . import interface_inertia
+    from .scenario import rotor_parameters
+    where = placement(scenario)
+    omega = scenario["rotor.omega"]
+    spr = scenario["transient.steps_per_rev"]
+    revs = scenario["transient.revolutions"]
+    rotor = {"mode": "transient", **rotor_parameters(scenario), **interface_inertia.rotor_parameters(where)}
+    inertia = rotor_inertia(rotor_path, rotor)
+    fuselage = {"mode": "transient", "omega": omega, "harmonics": scenario["solver.harmonics"],
+                **interface_inertia.fuselage_parameters(inertia)}
+    step = 2.0 * np.pi / omega / spr
+    return {"rotor": rotor, "fuselage": fuselage, "step": step, "stop": revs * spr * step,
+            "steps": revs * spr, "inertia": inertia, "placement": where}
+
+
+def _check_fuselage(scenario, fuselage_path) -> None:
+    from fmpy import read_model_description
+
+    from .contract import check_fuselage_fmu
+    problems = check_fuselage_fmu(fuselage_path)
+    names = {v.name for v in read_model_description(str(fuselage_path), validate=False).modelVariables}
+    missing = [n for n in contract.junction_mass_names() if n not in names]
+    if missing:
+        problems.append(f"lacks the junction-mass parameters ({missing[0]}, ...) the transient "
+                        "system needs (docs/interface-inertia.md)")
+    if problems:
+        raise InputError(str(scenario.path), "fuselage.fmu", "; ".join(problems))
+
+
+def ssd_xml(settings: dict, description: str = "") -> bytes:
+    """SystemStructure.ssd of the system (module docstring)."""
+    for prefix, uri in NS.items():
+        register_namespace(prefix, uri)
+
+    def q(tag):
+        prefix, name = tag.split(":")
+        return f"{{{NS[prefix]}}}{name}"
+
+    root = Element(q("ssd:SystemStructureDescription"), {"name": "helicosim", "version": "1.0"})
+    system = SubElement(root, q("ssd:System"), {"name": "helicosim", "description": description})
+    elements = SubElement(system, q("ssd:Elements"))
+    kinds = {"rotor": ({n: "input" for n in junction_names()} | {n: "output" for n in hub_names()}),
+             "fuselage": ({n: "input" for n in hub_names()} | {n: "output" for n in junction_names()})}
+    for comp in ("rotor", "fuselage"):
+        el = SubElement(elements, q("ssd:Component"), {
+            "name": comp, "source": f"resources/{comp}.fmu", "type": "application/x-fmu-sharedlibrary"})
+        cons = SubElement(el, q("ssd:Connectors"))
+        for name, kind in kinds[comp].items():
+            c = SubElement(cons, q("ssd:Connector"), {"name": name, "kind": kind})
+            SubElement(c, q("ssc:Real"))
+        bindings = SubElement(el, q("ssd:ParameterBindings"))
+        values = SubElement(SubElement(bindings, q("ssd:ParameterBinding")), q("ssd:ParameterValues"))
+        pset = SubElement(values, q("ssv:ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
+        params = SubElement(pset, q("ssv:Parameters"))
+        for name, typ, text in settings[f"{comp}_typed"]:
+            p = SubElement(params, q("ssv:Parameter"), {"name": name})
+            SubElement(p, q(_SSV_TYPE[typ]), {"value": text})
+    conns = SubElement(system, q("ssd:Connections"))
+    for a, ac, b, bc in connections():
+        SubElement(conns, q("ssd:Connection"), {"startElement": a, "startConnector": ac,
+                                                "endElement": b, "endConnector": bc})
+    ex = SubElement(root, q("ssd:DefaultExperiment"), {"startTime": "0.0", "stopTime": repr(settings["stop"])})
+    ann = SubElement(SubElement(ex, q("ssd:Annotations")), q("ssc:Annotation"),
+                     {"type": "com.opensimulationplatform"})
+    SubElement(SubElement(ann, q("osp:Algorithm")), q("osp:FixedStepAlgorithm"),
+               {"baseStepSize": repr(settings["step"])})
+    indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
+
+
+def export(scenario, outdir, overrides=(), fmu_dir=None, rotor_fmu=None) -> Path:
+    """Write `outdir`/helicosim.ssp for a scenario (path, TOML text or Scenario, with
+    `--set`-style overrides); returns its path. Bad input (the scenario, a third-party fuselage without the junction contract
+    or junction-mass parameters, an unwritable folder) raises InputError before anything
+    is written."""
+    from .api import DEFAULT_FMU_DIR, as_scenario, obtain_fmus
+    scenario = as_scenario(scenario, list(overrides))
+    if scenario.configuration != "coupled":
+        raise InputError(str(scenario.path), "configuration",
+                         "cosim export writes the coupled rotor + fuselage system: needs 'coupled'")
+    outdir = Path(outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise InputError("-o", None, f"{outdir} exists and is not a folder")
+    rotor_path, fuselage_path = obtain_fmus(scenario, fmu_dir or DEFAULT_FMU_DIR, rotor_fmu)
+    _check_fuselage(scenario, fuselage_path)
+    settings = system_parameters(scenario, rotor_path)
+    settings["rotor_typed"] = _typed(rotor_path, settings["rotor"])
+    settings["fuselage_typed"] = _typed(fuselage_path, settings["fuselage"])
+    desc = (f"helicosim: {scenario.path.name}, transient, {scenario['transient.revolutions']} revolutions "
+            f"of {scenario['transient.steps_per_rev']} steps, rotor inertia on the fuselage "
+            f"({settings['placement']})")
+    info = {"scenario": str(scenario.path), "overrides": list(scenario.overrides),
+            "order": scenario["transient.order"], "interface_inertia": settings["placement"],
+            "step": settings["step"], "stop": settings["stop"], "steps": settings["steps"],
+            "steps_per_rev": scenario["transient.steps_per_rev"],
+            "revolutions": scenario["transient.revolutions"], "omega": scenario["rotor.omega"],
+            "harmonics": scenario["solver.harmonics"], "M_rr": settings["inertia"].tolist(),
+            "hub_loads": "exchanged hub.<L> exclude -M_rr a_junction: physical = hub - M_rr junction.acc",
+            "connections": [list(c) for c in connections()]}
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+        target = outdir / SSP_NAME
+        partial = target.with_suffix(".ssp.partial")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", ssd_xml(settings, desc))
+            z.write(rotor_path, "resources/rotor.fmu")
+            z.write(fuselage_path, "resources/fuselage.fmu")
+            z.writestr("resources/helicosim-export.json", json.dumps(info, indent=2) + "\n")
+        partial.replace(target)
+    except OSError as exc:
+        raise InputError("-o", None, f"cannot write {outdir}: {exc.strerror or exc}") from None
+    return target
+
+
+def read_export_info(ssp) -> dict:
+    """resources/helicosim-export.json of an exported .ssp."""
+    with zipfile.ZipFile(ssp) as z:
+        return json.loads(z.read("resources/helicosim-export.json"))
