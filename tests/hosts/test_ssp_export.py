@@ -1,0 +1,211 @@
+"""`cosim export` (issue 10, section 3): the exported SSP system runs unchanged in libcosim
+(libcosimpy), ecos (ecospy) and fmpy (examples/fmpy_cosim.py), and its last revolution
+matches `cosim run`.
+
+Case: scenarios/hover-shaft-only.toml with the rigid blade (flap hinge, lag and pitch
+locked), 5 revolutions of 16 fixed steps: Jacobi at 16 steps/rev is the stable explicit
+coupling measured in docs/interface-inertia.md (libcosim's and ecos's masters are Jacobi).
+
+Checks and tolerances:
+- against the PERIODIC `cosim run` (an independent method: harmonic balance with the
+  partition iteration, no time marching): the last revolution's mean Fz to 1 % (issue 10;
+  measured 0.86 %: the march starts from rest and the inflow settles slowly);
+- the 3/rev Fz: in hover the periodic answer's 3/rev Fz is ~0.02 N (axisymmetric rotor, only
+  the small cyclic breaks the symmetry), while the 16-step march keeps a ~97 N 3/rev
+  oscillation (0.4 % of the thrust; 86 N after 10 revolutions, 94 N after 20). A 3 % test of
+  a 0.02 N amplitude is not meaningful, so the test asserts the difference of the 3/rev
+  amplitudes to 0.5 % of the mean thrust (a deviation from issue 10's 3 %, see
+  docs/fmi-tools.md);
+- the tools against helicosim's own transient march of the same scenario (`cosim run` with
+  coupling.mode = "transient", jacobi, 16 steps/rev): 1e-9 relative (libcosim 1e-6: its
+  step is rounded to the nanosecond). The same FMUs, parameters and Jacobi exchange must give the same numbers up to
+  round-off; this checks that the SSP carries every parameter and connection.
+The as350-class airframe is not stable in transient mode yet (docs/interface-inertia.md):
+its test is an expected failure.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "examples"))
+RIGID = ["rotor.blade.model=rigid", "rotor.root.locked=lag,pitch", "rotor.root.flap_stiffness=0"]
+TRANSIENT = ["transient.steps_per_rev=16", "transient.order=jacobi", "transient.revolutions=5"]
+SHAFT = REPO / "scenarios" / "hover-shaft-only.toml"
+AS350 = REPO / "scenarios" / "hover-rigid.toml"
+
+
+def _fz(res_hub):
+    # coefficients [mean, cos_1..cos_N, sin_1..sin_N] (helicosim_fmi.fourier)
+    n = res_hub.shape[1] // 2
+    return float(res_hub[2, 0]), float(np.hypot(res_hub[2, 3], res_hub[2, n + 3]))
+
+
+def _last_rev(fz, spr):
+    last = np.asarray(fz[-spr:])
+    return float(last.mean()), float(2 * abs(np.fft.rfft(last)[3]) / spr)
+
+
+@pytest.fixture(scope="module")
+def shaft(fmu_dir, tmp_path_factory):
+    from helicosim import run
+    from helicosim.ssp_export import export, read_export_info
+    out = tmp_path_factory.mktemp("export")
+    ssp = export(SHAFT, out, RIGID + TRANSIENT, fmu_dir=fmu_dir)
+    periodic = run(SHAFT, RIGID, mcap=out / "p.mcap", fmu_dir=fmu_dir)
+    assert periodic.converged
+    march = run(SHAFT, RIGID + TRANSIENT + ["coupling.mode=transient",
+                                            "coupling.interface_inertia=fuselage-instantaneous"],
+                mcap=out / "t.mcap", fmu_dir=fmu_dir)
+    assert march.converged
+    spr = 16
+    fz_march = march.coupling.transient.hub[:, 2]
+    return {"ssp": ssp, "info": read_export_info(ssp), "periodic": _fz(periodic.hub_loads),
+            "march": _last_rev(fz_march[1:], spr)}
+
+
+def _physical_fz(hub, acc, info):
+    M = np.array(info["M_rr"])
+    return (np.asarray(hub) - np.asarray(acc) @ M.T)[:, 2]
+
+
+def _assert_matches(got, case, rel=1e-9):
+    mean, a3 = got
+    p_mean, p_a3 = case["periodic"]
+    assert abs(mean - p_mean) <= 0.01 * abs(p_mean), (mean, p_mean)
+    assert abs(a3 - p_a3) <= 0.005 * abs(p_mean), (a3, p_a3)
+    m_mean, m_a3 = case["march"]
+    assert mean == pytest.approx(m_mean, rel=rel) and a3 == pytest.approx(m_a3, rel=rel)
+
+
+def test_export_holds_the_system(shaft):
+    from helicosim_fmi import contract
+    ssp, info = shaft["ssp"], shaft["info"]
+    with zipfile.ZipFile(ssp) as z:
+        names = set(z.namelist())
+        root = ElementTree.fromstring(z.read("SystemStructure.ssd"))
+    assert {"SystemStructure.ssd", "resources/rotor.fmu", "resources/fuselage.fmu"} <= names
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+          "osp": "https://opensimulationplatform.com/SSP/OSPAnnotations"}
+    conns = root.findall("ssd:System/ssd:Connections/ssd:Connection", ns)
+    assert len(conns) == 6 + 18
+    assert {(c.get("startElement"), c.get("startConnector")) for c in conns if c.get("endElement") == "fuselage"} \
+        == {("rotor", f"hub.{L}") for L in contract.HUB_LOADS}
+    ex = root.find("ssd:DefaultExperiment", ns)
+    period = 2 * np.pi / 40.42
+    assert float(ex.get("startTime")) == 0.0 and float(ex.get("stopTime")) == pytest.approx(5 * period, rel=1e-12)
+    step = float(ex.find(".//osp:FixedStepAlgorithm", ns).get("baseStepSize"))
+    assert step == pytest.approx(period / 16, rel=1e-12)
+    params = {c.get("name"): {p.get("name"): list(p)[0].get("value") for p in c.iter(f"{{{ns['ssv']}}}Parameter")}
+              for c in root.iter(f"{{{ns['ssd']}}}Component")}
+    assert params["rotor"]["mode"] == "transient" and params["fuselage"]["mode"] == "transient"
+    assert params["rotor"]["rotor.blade.model"] == "rigid" and float(params["rotor"]["flight.theta0"]) == 0.15
+    assert params["rotor"]["hub.inertia_removed"] == "true" and params["rotor"]["hub.inertia_model"] == "instantaneous"
+    # the lumped junction mass is the rotor's M_rr; its z_z entry, independent check: the
+    # instantaneous vertical mass of a uniform rigid blade hinged at one end is
+    # m - S^2 / I = m - (m L / 2)^2 / (m L^2 / 3) = m / 4 (the hinge lets the rest flap away),
+    # m = 7.2 kg/m x (5.345 - 0.2) m; three blades. Measured 0.6 % above it (not explained
+    # here); 1 % tolerance.
+    mzz = float(params["fuselage"]["junction.mass.z_z"])
+    assert mzz == pytest.approx(info["M_rr"][2][2], rel=1e-15)
+    assert mzz == pytest.approx(3 * 7.2 * (5.345 - 0.2) / 4, rel=0.01)
+    assert info["interface_inertia"] == "fuselage-instantaneous" and info["order"] == "jacobi"
+
+
+def test_libcosim_runs_the_exported_system(shaft):
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    info = shaft["info"]
+    ex = CosimExecution.from_ssp_file(str(shaft["ssp"]))      # the step from the SSD
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
+    vr = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in idx.items()}
+    hub_vr = [vr["rotor"][f"hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+    acc_vr = [vr["fuselage"][f"junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
+    hub, acc = [], []
+    for _ in range(info["steps"]):
+        assert ex.step(1)
+        hub.append(obs.last_real_values(idx["rotor"], hub_vr))
+        acc.append(obs.last_real_values(idx["fuselage"], acc_vr))
+    assert ex.status().current_time == pytest.approx(info["stop"] * 1e9, abs=info["steps"])
+    # libcosim's times are integer nanoseconds: its step is h rounded to 1 ns (5e-7 relative),
+    # which moves the last revolution by ~1e-8 relative; 1e-6 against helicosim's march
+    _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft, rel=1e-6)
+
+
+def test_fmpy_script_runs_the_exported_system(shaft, tmp_path):
+    # examples/fmpy_cosim.py as a user runs it (a fresh process), and its run() in-process
+    csv = tmp_path / "out.csv"
+    proc = subprocess.run([sys.executable, str(REPO / "examples" / "fmpy_cosim.py"), str(shaft["ssp"]),
+                           "--csv", str(csv)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "last revolution: mean Fz" in proc.stdout
+    header = csv.read_text().splitlines()[0].split(",")
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    col = {n: data[:, i] for i, n in enumerate(header)}
+    info = shaft["info"]
+    hub = np.stack([col[f"rotor.hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")], axis=1)
+    acc = np.stack([col[f"fuselage.junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")], axis=1)
+    assert len(data) == info["steps"] + 1
+    _assert_matches(_last_rev(_physical_fz(hub, acc, info)[1:], info["steps_per_rev"]), shaft)
+
+
+def test_ecospy_runs_the_exported_system(shaft):
+    try:
+        from ecospy.EcosSimulation import EcosSimulation
+    except Exception as exc:   # ecospy needs Debian's libtbb12
+        pytest.skip(f"ecospy does not load here: {type(exc).__name__}: {exc}")
+    info = shaft["info"]
+    sim = EcosSimulation(step_size=info["step"], ssp_path=str(shaft["ssp"]))
+    sim.init(parameter_set="initial")
+    hub, acc = [], []
+    for _ in range(info["steps"]):
+        sim.step(1)
+        hub.append([sim.get_real(f"rotor::hub.{L}") for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")])
+        acc.append([sim.get_real(f"fuselage::junction.acc.{c}") for c in ("x", "y", "z", "rx", "ry", "rz")])
+    sim.terminate()
+    sim.free()
+    _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="the as350-class airframe is not stable in transient mode yet "
+                          "(docs/interface-inertia.md; branch `transient`): after 5 revolutions the "
+                          "free-free airframe drifts and the mean Fz is ~21 % below the periodic answer",
+                   strict=False)
+def test_as350_exported_system_matches_periodic(fmu_dir, tmp_path):
+    from fmpy_cosim import last_revolution_fz, run as fmpy_run
+
+    from helicosim import run
+    from helicosim.ssp_export import export, read_export_info
+    ssp = export(AS350, tmp_path, RIGID + TRANSIENT, fmu_dir=fmu_dir)
+    periodic = run(AS350, RIGID, mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
+    p_mean, _ = _fz(periodic.hub_loads)
+    mean, _ = last_revolution_fz(fmpy_run(ssp), read_export_info(ssp))
+    assert abs(mean - p_mean) <= 0.01 * abs(p_mean), (mean, p_mean)
+
+
+def test_export_bad_input_exits_2(tmp_path, capsys):
+    from helicosim.cli import main
+    code = main(["export", str(SHAFT), "-o", str(tmp_path / "o"), "--set", "transient.order=sideways"])
+    err = capsys.readouterr().err
+    assert code == 2 and "transient.order" in err and len([l for l in err.splitlines() if l.strip()]) == 1
+    assert not (tmp_path / "o").exists()
+    code = main(["export", str(SHAFT), "-o", str(tmp_path / "o"), "--set", "configuration=rigid-hub"])
+    err = capsys.readouterr().err
+    assert code == 2 and "configuration" in err
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    code = main(["export", str(SHAFT), "-o", str(blocker)])
+    err = capsys.readouterr().err
+    assert code == 2 and "-o" in err
