@@ -138,4 +138,7 @@ def test_ecos_cli_runs_the_rotor_without_ld_preload(rotor_fmu, tmp_path):
     col = header.index("instance::rotor.inflow_ratio[REAL]")
     last = rows[-1].split(",")
     assert len(rows) == 11 and float(last[1]) == pytest.approx(0.018)   # rows t = 0 .. 9 h
-    assert float(last[col]) < 0.0   # inflow through the disk: the rotor did compute
+    # the FMU's defaults are the shipped hover (mode transient, theta0 = 0.15 at 0.75 R):
+    # momentum theory's hover inflow lambda = sqrt(C_T / 2) ~ 0.048 at 23.9 kN; the rotor did
+    # compute (0 would be the start value)
+    assert 0.03 < float(last[col]) < 0.07
