@@ -165,8 +165,11 @@ def cmd_build(args) -> int:
 
 def cmd_export(args) -> int:
     """`cosim export`: the scenario's transient system as DIR/helicosim.ssp (ssp_export.py)."""
-    from .ssp_export import export
-    print(export(args.scenario, args.output, args.set or [], fmu_dir=args.fmu_dir, rotor_fmu=args.rotor_fmu))
+    from .ssp_export import export, read_export_info
+    path = export(args.scenario, args.output, args.set or [], fmu_dir=args.fmu_dir, rotor_fmu=args.rotor_fmu)
+    for note in read_export_info(path)["notes"]:
+        print(f"note: {note}", file=sys.stderr)
+    print(path)
     return EXIT_OK
 
 

@@ -79,6 +79,22 @@ def _value_text(typ: str, value) -> str:
     return str(value)
 
 
+def notes(scenario) -> list[str]:
+    """What a user of the exported system should know about this scenario (printed by
+    `cosim export`, kept in helicosim-export.json)."""
+    out = []
+    if scenario["transient.order"] != "jacobi":
+        out.append(f"transient.order = {scenario['transient.order']!r}: libcosim and ecos step in Jacobi "
+                   "order; examples/fmpy_cosim.py --order gauss-seidel runs the requested order")
+    if not scenario["coupling.interface_inertia"].startswith("fuselage"):
+        out.append(f"coupling.interface_inertia = {scenario['coupling.interface_inertia']!r} diverges in a "
+                   f"master that does not iterate: the system moves the rotor's inertia to the fuselage "
+                   f"({STABLE_PLACEMENT})")
+    if scenario["rotor.blade.model"] != "rigid":
+        out.append("elastic blades: the transient coupling is not stable yet (docs/interface-inertia.md)")
+    return out
+
+
 def _typed(path, values: dict) -> list[tuple[str, str, str]]:
     """(name, FMI type, value text) of every non-None value, typed by the FMU's
     modelDescription; a name the FMU lacks is an error (a wrong contract)."""
@@ -209,6 +225,7 @@ def export(scenario, outdir, overrides=(), fmu_dir=None, rotor_fmu=None) -> Path
             "revolutions": scenario["transient.revolutions"], "omega": scenario["rotor.omega"],
             "harmonics": scenario["solver.harmonics"], "M_rr": settings["inertia"].tolist(),
             "hub_loads": "exchanged hub.<L> exclude -M_rr a_junction: physical = hub - M_rr junction.acc",
+            "notes": notes(scenario),
             "connections": [list(c) for c in connections()]}
     try:
         outdir.mkdir(parents=True, exist_ok=True)

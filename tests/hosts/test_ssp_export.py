@@ -119,6 +119,8 @@ def test_export_holds_the_system(shaft):
     assert mzz == pytest.approx(info["M_rr"][2][2], rel=1e-15)
     assert mzz == pytest.approx(3 * 7.2 * (5.345 - 0.2) / 4, rel=0.01)
     assert info["interface_inertia"] == "fuselage-instantaneous" and info["order"] == "jacobi"
+    # the scenario keeps the default placement "rotor": the export says it moved the inertia
+    assert len(info["notes"]) == 1 and "interface_inertia" in info["notes"][0]
 
 
 def test_libcosim_runs_the_exported_system(shaft):
