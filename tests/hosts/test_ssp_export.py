@@ -9,7 +9,8 @@ coupling measured in docs/interface-inertia.md (libcosim's and ecos's masters ar
 Checks and tolerances:
 - against the PERIODIC `cosim run` (an independent method: harmonic balance with the
   partition iteration, no time marching): the last revolution's mean Fz to 1 % (issue 10;
-  measured 0.86 %: the march starts from rest and the inflow settles slowly);
+  measured 0.86 %; the march starts from rest and is not settled: the revolution means
+  oscillate by about +-1.3 % over revolutions 1-5, docs/fmi-tools.md);
 - the 3/rev Fz: in hover the periodic answer's 3/rev Fz is ~0.02 N (axisymmetric rotor, only
   the small cyclic breaks the symmetry), while the 16-step march keeps a ~97 N 3/rev
   oscillation (0.4 % of the thrust; 86 N after 10 revolutions, 94 N after 20). A 3 % test of
