@@ -110,7 +110,10 @@ def test_fmu_directional_derivative_equals_the_model(rotor_fmu):
     from helicosim.periodic_fmus import RotorPeriodic
     from helicosim.receptance import active_index
     n, nb, omega = 7, 3, 40.42
-    params = {"mode": "periodic", "rotor.blade.model": "rigid", "solver.harmonics": n, "rotor.blades": nb}
+    # every control stated: the FMU's own start values are the hover's, the schema's 0
+    params = {"mode": "periodic", "rotor.blade.model": "rigid", "solver.harmonics": n, "rotor.blades": nb,
+              "flight.theta0": 0.12, "flight.theta1c": 0.0, "flight.theta1s": 0.0,
+              "flight.theta0_station": 0.75}
     with Fmu(rotor_fmu, role="rotor") as r:
         assert r.provides_directional_derivative
         r.set_parameters(params)
