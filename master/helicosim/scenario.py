@@ -50,7 +50,7 @@ MASTER_KEYS: tuple[Key, ...] = (
         "probed receptance and the rotor FMU's directional derivatives), `iqn-ils`, `aitken`, "
         "`constant`, `none` (plain Gauss-Seidel; docs/coupling.md)",
         choices=("none", "constant", "aitken", "iqn-ils", "receptance-qn")),
-    Key("coupling.rotor_inertia", "string", "", "rigid-body",
+    Key("coupling.rotor_inertia", "string", "", "blade-passage",
         "receptance-qn only: the rotor inertia of its initial rotor Jacobian (n Omega)^2 M "
         "(hub.inertia_model of the rotor FMU: `rigid-body`, `blade-passage`, `instantaneous`; "
         "`none`: start from a zero Jacobian); ignored when coupling.interface_inertia moves that "
