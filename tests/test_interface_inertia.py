@@ -217,3 +217,28 @@ def test_rotor_fmu_removes_exactly_the_inertia_term(rotor_fmu):
             r.do_step(0.0, 1e-3)
             hub[removed] = np.array([r.get(f"hub.{L}") for L in contract.HUB_LOADS])
     assert np.max(np.abs(hub[True] - hub[False] - M @ acc)) <= 1e-9 * np.max(np.abs(M @ acc))
+
+
+@pytest.mark.parametrize("path, overrides", [
+    ("scenarios/hover-rigid.toml", []),
+    ("scenarios/hover-shaft-only.toml", ["rotor.blade.elements=4"]),
+])
+def test_step_inertia_tends_to_the_instantaneous_inertia(path, overrides):
+    # hub_inertia.step_inertia (finite differences through the rotor's own generalized-alpha
+    # step) against effective_inertia(None) (the linearized matrices M_rr - D M_bb^-1 C):
+    # two independent paths. In vacuum the march starts from the undeformed blade's
+    # centrifugal equilibrium; as h -> 0 the damping and stiffness terms of the Newton matrix
+    # (gamma' h C_bb, beta' h^2 K_bb) vanish, and the step inertia tends to the
+    # instantaneous one at O(h) (tolerance 1e-4 of the largest M_rr entry at h = 1e-6 s:
+    # finite differences of +-1 m/s^2 through a Newton solve to 1e-10). At the coupling step
+    # T/64 the blades' stiffness acts within the step (measured in vacuum: rigid blade
+    # 0.21 kg m^2 in roll/pitch, 2e-4 of M_rr; with air the aerodynamic damping adds more).
+    from helicosim_rotor.hub_inertia import effective_inertia, step_inertia
+    model = scenario_model(path, ["rotor.root.precone=0", *overrides])
+    inst = effective_inertia(model)
+    scale = np.max(np.abs(model_inertia(model)))
+    small = step_inertia(model, 1e-6)
+    assert np.max(np.abs(small - inst)) < 1e-4 * scale, (np.diag(small), np.diag(inst))
+    coarse = step_inertia(model, 2 * np.pi / model.omega / 64)
+    assert np.allclose(coarse, coarse.T)
+    assert np.max(np.abs(coarse - inst)) > 1e-5 * scale

@@ -20,7 +20,7 @@ from helicosim_fmi import contract, fourier
 
 from .fmu import Fmu
 
-CHOICES = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")
+CHOICES = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step")
 
 
 def _fuselage_variables(fuselage_path) -> set[str]:
@@ -48,11 +48,14 @@ def choose(requested: str, rotor: Fmu, fuselage_path) -> tuple[bool, str]:
     return True, f"{requested}: the rotor's inertia is a lumped mass at the junction"
 
 
-def rotor_parameters(requested: str) -> dict:
-    """The rotor FMU parameters of a split (`choose` said yes)."""
+def rotor_parameters(requested: str, step: float | None = None) -> dict:
+    """The rotor FMU parameters of a split (`choose` said yes); `step`: the communication
+    step of "fuselage-step" (None: the rotor's own step)."""
     out = {contract.ROTOR_INERTIA_REMOVED: True}
     if requested != "fuselage":
         out[contract.ROTOR_INERTIA_MODEL] = requested[len("fuselage-"):]
+    if requested == "fuselage-step" and step is not None:
+        out[contract.ROTOR_INERTIA_STEP] = float(step)
     return out
 
 

@@ -120,7 +120,8 @@ def station_variables(station: str) -> list[str]:
 INERTIA_PAIRS = tuple((a, b) for i, a in enumerate(JUNCTION) for b in JUNCTION[i:])
 ROTOR_INERTIA_REMOVED = "hub.inertia_removed"
 ROTOR_INERTIA_MODEL = "hub.inertia_model"      # optional rotor parameter: which inertia
-ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous")
+ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous", "step")
+ROTOR_INERTIA_STEP = "hub.inertia_step"        # optional rotor parameter: the step of the "step" inertia [s]
 
 
 def rotor_inertia_names() -> list[str]:

@@ -26,7 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, slave_state
-from .hub_inertia import effective_inertia, model_inertia
+from .hub_inertia import effective_inertia, model_inertia, step_inertia
 from .kinematics import HubMotion
 from .parameters import KEYS, start_values, validate
 from .rotor import RotorModel
@@ -62,6 +62,7 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             "inertia": np.zeros((6, 6)),        # M_rr (hub_inertia.py), set at initialization
             "inertia_removed": False,           # hub loads without -M_rr a_junction
             "inertia_model": "rigid-body",      # which inertia: hub_inertia.py
+            "inertia_step": 0.0,                # the step of the "step" inertia (0: the rotor's own)
         }
         self._model = None
         self._model_state = None            # a restored model state waiting for the model
@@ -143,8 +144,17 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             variability=Fmi2Variability.fixed, start="rigid-body",
             description="the inertia of rotor.inertia.* (and removed with hub.inertia_removed): "
                         "'rigid-body' (undeformed rotor, M_rr), 'blade-passage' (the blades' "
-                        "dynamic inertia at N_b Omega) or 'instantaneous' (at infinite frequency)",
+                        "dynamic inertia at N_b Omega), 'instantaneous' (at infinite frequency) or 'step' "
+                        "(within one transient step of hub.inertia_step: what an explicit coupling at that "
+                        "step needs on the fuselage)",
             getter=lambda: s["inertia_model"], setter=lambda v: s.__setitem__("inertia_model", str(v))))
+        self.register_variable(Real(
+            contract.ROTOR_INERTIA_STEP, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=0.0,
+            description="the communication step [s] of hub.inertia_model = 'step' (set it to the "
+                        "co-simulation step); 0: the rotor's own step 2 pi / (Omega solver.steps_per_rev)",
+            getter=lambda: float(s["inertia_step"]),
+            setter=lambda v: s.__setitem__("inertia_step", float(v))))
         for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_inertia_names()):
             i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
             self.register_variable(Real(
@@ -178,8 +188,14 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
                                  f"must be one of {', '.join(contract.ROTOR_INERTIA_MODELS)}, "
                                  f"got {s['inertia_model']!r}")
             kind, mdl = s["inertia_model"], self._model
-            s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
-                            effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
+            if kind == "step":
+                if not (np.isfinite(s["inertia_step"]) and s["inertia_step"] >= 0):
+                    raise InputError("rotor FMU", contract.ROTOR_INERTIA_STEP,
+                                     f"must be a finite step >= 0 s, got {s['inertia_step']!r}")
+                s["inertia"] = step_inertia(mdl, s["inertia_step"] or None)
+            else:
+                s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
+                                effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None

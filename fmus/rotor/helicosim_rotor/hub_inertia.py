@@ -158,3 +158,39 @@ def effective_inertia(model, frequency: float | None = None, samples: int | None
         out += M - sum(D[k] @ np.linalg.solve(A[k], C[k]) for k in range(nb))
     out /= samples
     return 0.5 * (out + out.T)
+
+
+def step_inertia(model, h: float | None = None, da: float = 1.0) -> np.ndarray:
+    """The rotor's STEP-CONSISTENT inertia (docs/interface-inertia.md): minus the change of
+    the hub loads at the end of one transient step of size h (the rotor's own
+    generalized-alpha march, substeps included, the junction motion held over the step as
+    in doStep) per unit junction acceleration held over that step, from the start of the
+    march (blades at rest in the rotating frame, quasi-static equilibrium, hub still):
+
+        M_step = -d hub_loads(t0 + h) / d a_junction,
+
+    which for the linearized blade is M_rr - D (M_bb + gamma' h C_bb + beta' h^2 K_bb)^-1 C
+    with the integrator's own coefficients (the Newton matrix of transient.py) and every
+    term of the model (aerodynamic damping, centrifugal stiffness, inflow). An explicit
+    coupling at that step sees exactly this inertia within one step; the instantaneous one
+    (h -> 0) misses what the blades' damping and stiffness carry within a step. Central
+    differences of +-da (m/s^2, rad/s^2); the result is symmetrized (the fuselage carries a
+    symmetric mass). h None: one rotor step, 2 pi / (Omega solver.steps_per_rev)."""
+    if h is None or h <= 0:
+        h = 2.0 * np.pi / (model.omega * model.p["solver.steps_per_rev"])
+    saved = model.transient
+    still = HubMotion.still()
+    model.start_transient(0.0, hub=still)
+    start = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in model.transient.items()}
+
+    def loads(acc6):
+        model.transient = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in start.items()}
+        hub = HubMotion(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), acc6[:3], acc6[3:])
+        model.step_transient(0.0, h, hub)
+        return model.transient_outputs(hub)["loads"]
+
+    try:
+        out = np.stack([-(loads(da * e) - loads(-da * e)) / (2.0 * da) for e in np.eye(6)], -1)
+    finally:
+        model.transient = saved
+    return 0.5 * (out + out.T)
