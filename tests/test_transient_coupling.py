@@ -158,3 +158,76 @@ def test_stability_limit(order, spr, stable, fmu_dir, rotor_fmu):
         except FmuError:             # the rotor's implicit step fails on the growing motion
             ok = False
     assert ok == stable
+
+
+def test_collective_step_event(fmu_dir, tmp_path):
+    # [[transient.events]]: theta0 0.15 -> 0.16 rad at the start of revolution 3 (a step).
+    # Checked against the periodic partition iteration (harmonic balance, another method)
+    # at both collectives: before the step the mean thrust of revolution 2 is within 2 % of
+    # the periodic answer at 0.15, after it the mean of revolutions 7-8 within 2 % of the
+    # answer at 0.16 (measured 1.4 % and 0.15 %: the march starts from rest and the
+    # shaft's lightly damped yaw mode still rings; the periodic increment is 2.1 kN, 9 %),
+    # and it rose. The event is in the MCAP log.
+    sc = tmp_path / "ev.toml"
+    sc.write_text(SCENARIO.read_text().replace('"../fmus/', f'"{REPO}/fmus/') + "\n"
+                  "[[transient.events]]\ntime = 0.3109\nkey = \"flight.theta0\"\nvalue = 0.16\n")
+    T = 2 * np.pi / 40.42
+    res = helicosim.run(sc, RIGID + ["coupling.mode=transient", "coupling.interface_inertia=fuselage-instantaneous",
+                                     "transient.revolutions=8", f"transient.steps_per_rev={SPR}",
+                                     f"solver.steps_per_rev={SPR}"], mcap=tmp_path / "t.mcap", fmu_dir=fmu_dir)
+    assert res.converged, res.message
+    fz = res.coupling.transient.hub[1:, 2]
+    before, after = np.mean(fz[SPR:2 * SPR]), np.mean(fz[6 * SPR:])
+    per = {}
+    for th in (0.15, 0.16):
+        p = helicosim.run(SCENARIO, RIGID + ["coupling.acceleration=iqn-ils", "coupling.max_iterations=60",
+                                             f"flight.theta0={th}"], mcap=tmp_path / f"p{th}.mcap", fmu_dir=fmu_dir)
+        assert p.converged
+        per[th] = p.hub_loads[2, 0]
+    assert abs(before - per[0.15]) < 0.02 * per[0.15], (before, per)
+    assert abs(after - per[0.16]) < 0.02 * per[0.16], (after, per)
+    assert after > before
+    ev = [(t, d) for tp, t, d in read_messages(tmp_path / "t.mcap") if tp == "/transient/events"]
+    assert len(ev) == 1 and ev[0][1] == {"key": "flight.theta0", "value": 0.16}
+    assert 2 * T <= ev[0][0] * 1e-9 < 2 * T + T / SPR
+
+
+def test_collective_ramp_event(fmu_dir, rotor_fmu):
+    # a ramp sets the control at every step of the ramp, to its value at the step's middle
+    from helicosim.transient_coupling import control_events
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous")
+    seen = []
+    with r, f:
+        ev = control_events([{"time": 2 * h, "key": "flight.theta0", "value": 0.17, "ramp": 4 * h}], r, h,
+                            on_set=lambda t, k, v: seen.append((round(t / h), v)))
+        res = march(r, f, h, 10, order="gauss-seidel", inertia=M, events=ev)
+        assert not res.diverged and r.get("flight.theta0") == pytest.approx(0.17, abs=1e-15)
+    steps = [k for k, _ in seen]
+    vals = [v for _, v in seen]
+    assert steps == [2, 3, 4, 5, 6]
+    assert np.allclose(vals, 0.15 + 0.02 * np.array([0.125, 0.375, 0.625, 0.875, 1.0]), atol=1e-12)
+
+
+@pytest.mark.parametrize("row, problem", [
+    ('time = 0.1\nkey = "flight.speed"\nvalue = 0.1', "transient.events[0].key: must be one of"),
+    ('time = 0.1\nkey = "flight.theta0"\nvalue = "x"', "transient.events[0].value: must be a number"),
+    ('time = -1.0\nkey = "flight.theta0"\nvalue = 0.1', "transient.events[0].time"),
+    ('time = 0.1\nkey = "flight.theta0"\nvalue = 0.1\nramp = -1.0', "transient.events[0].ramp"),
+    ('key = "flight.theta0"\nvalue = 0.1', "transient.events[0].time: missing"),
+    ('time = 0.1\nkey = "flight.theta0"\nvalue = 0.1\nwhen = 2', "transient.events[0].when: unknown key"),
+])
+def test_bad_events_exit_2_before_building(row, problem, tmp_path, capsys):
+    sc = tmp_path / "t.toml"
+    sc.write_text(f'configuration = "coupled"\n[fuselage]\nairframe = "{REPO}/fmus/fuselage/airframes/shaft-only.toml"\n'
+                  f'[coupling]\nmode = "transient"\n[[transient.events]]\n{row}\n')
+    assert main(["run", str(sc), "--fmu-dir", str(tmp_path / "fmus")]) == 2
+    err = capsys.readouterr().err
+    assert problem in err and str(sc) in err, err
+    assert not (tmp_path / "fmus").exists()
+
+
+def test_events_need_the_transient_mode(tmp_path, capsys):
+    sc = tmp_path / "t.toml"
+    sc.write_text('configuration = "rigid-hub"\n[[transient.events]]\ntime = 0.1\nkey = "flight.theta0"\nvalue = 0.1\n')
+    assert main(["run", str(sc)]) == 2
+    assert "transient.events: control events need coupling.mode = 'transient'" in capsys.readouterr().err

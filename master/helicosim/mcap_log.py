@@ -88,6 +88,9 @@ SCHEMAS = {
     "/rotor/azimuth": ("helicosim.Azimuth", _obj(
         {"step": {"type": "integer"}, "azimuth": _NUMNULL},
         title="transient: blade 1 azimuth psi (rad, in [0, 2 pi)) at each coupling step")),
+    "/transient/events": ("helicosim.ControlEvent", _obj(
+        {"key": {"type": "string"}, "value": _NUMNULL},
+        title="transient: a rotor control set by [[transient.events]] (rad), from this time on")),
 }
 
 
@@ -217,6 +220,10 @@ class RunLog:
             "psi": msg["psi"],
             **{kind: {c: _finite(junction[j][i]) for i, c in enumerate(JUNCTION)}
                for j, kind in enumerate(("disp", "vel", "acc"))}})
+
+    def transient_event(self, t: float, key: str, value: float) -> None:
+        """A rotor control set by a [[transient.events]] row at time t (coupling.mode = transient)."""
+        self._write("/transient/events", t, {"key": key, "value": _finite(value)})
 
     def close(self) -> None:
         if self._closed:

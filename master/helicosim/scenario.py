@@ -57,11 +57,12 @@ MASTER_KEYS: tuple[Key, ...] = (
     Key("coupling.interface_inertia", "string", "", "rotor",
         "where the rotor's inertia about the hub centre sits: `rotor`: in the rotor's hub loads; "
         "`fuselage`: the rigid-body inertia M_rr, `fuselage-blade-passage`: the blades' dynamic "
-        "inertia at N_b/rev, `fuselage-instantaneous`: their infinite-frequency inertia, each as a "
+        "inertia at N_b/rev, `fuselage-instantaneous`: their infinite-frequency inertia, "
+        "`fuselage-step`: their inertia within one transient step (the stable explicit transient), each as a "
         "lumped mass at the fuselage's junction and removed from the exchanged hub loads (the "
         "same coupled equations, split differently; docs/interface-inertia.md); falls back to "
         "`rotor` when an FMU lacks the variables",
-        choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous")),
+        choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step")),
     Key("coupling.mode", "string", "", "periodic",
         "`periodic`: the partition iteration on one period (paper section 3); `transient`: "
         "both FMUs marched in time at a fixed step ([transient] keys, docs/interface-inertia.md)",
@@ -82,6 +83,16 @@ MASTER_KEYS: tuple[Key, ...] = (
     Key("transient.compare_periodic", "boolean", "", False,
         "after the march, also run the periodic partition iteration of the same scenario and report "
         "the difference of the last revolution's hub-load harmonics to it (summary: transient.periodic)"),
+    Key("transient.events", "tables", "", None,
+        "`[[transient.events]]` rows: at `time` (s) the rotor control `key` (flight.theta0, "
+        "flight.theta1c, flight.theta1s, flight.shaft_tilt) goes to `value` (rad), linearly over "
+        "`ramp` (s; 0 = a step); applied by the transient march and logged (/transient/events)",
+        fields=(Key("time", "real", "s", None, "when the change starts", check=at_least(0.0)),
+                Key("key", "string", "", None, "the tunable rotor control",
+                    choices=("flight.theta0", "flight.theta1c", "flight.theta1s", "flight.shaft_tilt")),
+                Key("value", "real", "rad", None, "the new value"),
+                Key("ramp", "real", "s", 0.0, "duration of the linear change (0: a step)",
+                    check=at_least(0.0)))),
     # [trim] (docs/trim.md)
     Key("trim.free", "string-list", "", None,
         "trim controls solved for (none: no trim); as many as there are targets",
@@ -138,8 +149,15 @@ def _rule_fuselage(values, err, purpose):
 
 
 def _rule_transient(values, err, purpose):
+    events = values.get("transient.events")
     if values["coupling.mode"] != "transient":
+        if events:
+            err("transient.events", "control events need coupling.mode = 'transient'")
         return
+    for i, ev in enumerate(events or ()):
+        missing = [f for f in ("time", "key", "value") if f not in ev]
+        if missing:
+            err(f"transient.events[{i}].{missing[0]}", "missing (each event needs time, key and value)")
     if values["configuration"] != "coupled":
         err("coupling.mode", "'transient' couples the rotor and the fuselage: it needs configuration = 'coupled'")
     n = values.get("solver.harmonics")

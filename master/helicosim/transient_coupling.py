@@ -135,6 +135,32 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     return result
 
 
+def control_events(events, rotor: Fmu, h: float, on_set=None) -> list:
+    """march() events of `[[transient.events]]` rows {time, key, value, ramp}: the tunable
+    rotor control `key` goes from its value when the event starts to `value`, linearly over
+    `ramp` seconds (0: a step at the first communication point at or after `time`). A ramp
+    sets the control at every communication point t in [time, time + ramp], to the value
+    at the middle of the step that follows (t + h/2, clipped to the ramp's end). on_set(t,
+    key, value) after every change (the MCAP log)."""
+    out = []
+    for ev in sorted(events or (), key=lambda e: e["time"]):
+        t0, key, target, ramp = float(ev["time"]), ev["key"], float(ev["value"]), float(ev.get("ramp", 0.0))
+        start = {}
+
+        def apply(t, t0=t0, key=key, target=target, ramp=ramp, start=start):
+            if "v" not in start:
+                start["v"] = float(rotor.get(key))
+            frac = 1.0 if ramp <= 0 else min(1.0, max(0.0, (t + 0.5 * h - t0) / ramp))
+            value = start["v"] + frac * (target - start["v"])
+            rotor.set_parameters({key: value})
+            if on_set is not None:
+                on_set(t, key, value)
+
+        n = 0 if ramp <= 0 else int(np.ceil(ramp / h - 1e-9))
+        out += [(t0 + i * h, apply) for i in range(n + 1)]
+    return out
+
+
 def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_stop, mcap_path,
                  summary_path, t_start, t_build, fmu_dir=None):
     """`helicosim.run` of a scenario with coupling.mode = "transient" (called from api.run,
@@ -196,8 +222,10 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
             emit("transient-revolution", {"revolution": k // spr, "Fz": float(np.mean(fz[-spr:]))})
 
     t0 = time.perf_counter()
+    events = control_events(scenario["transient.events"], rotor, h,
+                            on_set=lambda t, key, value: log.transient_event(t, key, value))
     res = march(rotor, fus, h, steps, order=order, iterations=iterations, inertia=inertia,
-                on_step=on_step, should_stop=should_stop)
+                events=events, on_step=on_step, should_stop=should_stop)
     wall = time.perf_counter() - t0
     interrupted = bool(res.extra.get("interrupted"))
     done = res.completed == steps and not res.diverged
