@@ -83,8 +83,8 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     hub = np.full((steps + 1, 6), np.nan)
     junc = np.full((steps + 1, 3, 6), np.nan)
     az = np.full(steps + 1, np.nan)
-    j = np.zeros(18)               # junction motion at t_k (starts at rest)
-    f = np.zeros(6)                # exchanged hub loads at t_k
+    j = np.asarray(f_out.get(), dtype=float)     # junction motion at t_k (the fuselage's outputs
+    f = np.asarray(r_out.get(), dtype=float)     # after initialization), exchanged hub loads at t_k
     junc[0] = 0.0
     result = TransientResult(ts, hub, junc, az, 0)
 

@@ -22,13 +22,13 @@ def hub_load_series(nh, seed=3):
     return fourier.join(fm, fc.T, fs.T)     # (6, 2N+1)
 
 
-def transient_vs_periodic(model, revs, steps_per_rev, nh=6):
+def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0):
     loads = hub_load_series(nh)
     per = PeriodicSolver(model, OMEGA, nh)
     disp = per.solve(loads)
     acc = fourier.derivative(disp, OMEGA, 2)
     mean = disp[:, 0]
-    integ = NewmarkIntegrator(model)
+    integ = NewmarkIntegrator(model, rho_inf)
     period = 2 * np.pi / OMEGA
     h = period / steps_per_rev
     integ.start(model.B @ fourier.evaluate(loads, 0.0))
@@ -129,3 +129,58 @@ def test_as350_periodic_equals_transient_steady_state():
     eu, ea = transient_vs_periodic(model, revs=30, steps_per_rev=400)
     # time-step error as in the shaft-only test (modes at 17-30 Hz, 6/rev forcing)
     assert eu < 5e-3 and ea < 5e-3
+
+
+def test_generalized_alpha_converges_to_the_periodic_answer_at_second_order():
+    # transient.rho_inf < 1 (generalized-alpha, numerical damping of the step-to-step
+    # oscillation of stiff DOFs) against the periodic solver (harmonic balance, another
+    # method): the last revolution's error falls as h^2 (observed order between 1.8 and
+    # 2.2 from 100 to 200 steps/rev; the scheme is second order), and at 200 steps/rev it
+    # is below 5e-2 of the oscillation amplitude (measured 5.8e-3 displacement, 2.6e-2
+    # acceleration: the numerical damping adds to the error constant of the average-
+    # acceleration scheme, whose 400 steps/rev give 3e-3 above). 26 revolutions as above.
+    model = FuselageModel(load_airframe(AIRFRAMES / "shaft-only.toml"))
+    e100 = transient_vs_periodic(model, revs=26, steps_per_rev=100, rho_inf=0.3)
+    e200 = transient_vs_periodic(model, revs=26, steps_per_rev=200, rho_inf=0.3)
+    for a, b in zip(e100, e200):
+        assert 1.8 < np.log2(a / b) < 2.2, (e100, e200)
+    assert max(e200) < 5e-2, e200
+
+
+def test_generalized_alpha_with_rho_1_is_the_average_acceleration_scheme():
+    # rho_inf = 1 gives alpha_m = alpha_f = 1/2, gamma = 1/2, beta = 1/4: the generalized-alpha
+    # step (_step_alpha) and the Newmark step give the same march (round-off)
+    model = FuselageModel(load_airframe(AIRFRAMES / "as350-class.toml"))
+    loads = hub_load_series(6)
+    a, b = NewmarkIntegrator(model), NewmarkIntegrator(model)
+    h = 2 * np.pi / OMEGA / 64
+    for i in range(1, 40):
+        f = model.B @ fourier.evaluate(loads, OMEGA * i * h)
+        a.step(f, h)
+        b.step(f, h) if i == 1 else b._step_alpha(f, h)
+    scale = np.max(np.abs(a.u))
+    assert np.max(np.abs(a.u - b.u)) < 1e-9 * scale and np.max(np.abs(a.a - b.a)) < 1e-9 * np.max(np.abs(a.a))
+
+
+def test_static_start_holds_a_constant_load():
+    # transient.start = "static": under a constant hub load the march stays at the static
+    # deflection. Grounded (shaft-only): u = K^-1 f, checked against the closed form of the
+    # two springs in series (mast 8.8e8 N/m, MGB mounts 5e7 N/m) for Fz; free-free
+    # (as350-class): the inertia-relief deflection, and the rigid-body coordinates stay 0
+    # (the trim integral balances the mean load: no drift), to round-off over 2 revolutions
+    f6 = np.array([300.0, -200.0, 2.4e4, 150.0, -400.0, -8300.0])
+    for name in ("shaft-only.toml", "as350-class.toml"):
+        model = FuselageModel(load_airframe(AIRFRAMES / name))
+        integ = NewmarkIntegrator(model, 0.3)
+        f = model.B @ f6
+        h = 2 * np.pi / OMEGA / 64
+        u0 = model.static(f)
+        for _ in range(128):
+            integ.step(f, h, start="static")
+        assert np.max(np.abs(integ.u - u0)) < 1e-9 * np.max(np.abs(u0)), name
+        assert np.max(np.abs(model.out_rows @ integ.a)) < 1e-6, name
+        if model.free_free:
+            assert np.max(np.abs(model.R.T @ (model.M @ integ.u))) < 1e-9 * np.max(np.abs(u0))
+        else:
+            dz = (model.out_rows @ integ.u)[2]
+            assert abs(dz - 2.4e4 * (1 / 8.8e8 + 1 / 5.0e7)) < 1e-6 * abs(dz), dz

@@ -124,6 +124,12 @@ ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous", "step")
 ROTOR_INERTIA_STEP = "hub.inertia_step"        # optional rotor parameter: the step of the "step" inertia [s]
 
 
+# optional fuselage parameters of the transient march (docs/interface-inertia.md)
+FUSELAGE_TRANSIENT_START = "transient.start"
+FUSELAGE_TRANSIENT_STARTS = ("static", "rest")
+FUSELAGE_TRANSIENT_RHO_INF = "transient.rho_inf"
+
+
 def rotor_inertia_names() -> list[str]:
     return [f"rotor.inertia.{a}_{b}" for a, b in INERTIA_PAIRS]
 

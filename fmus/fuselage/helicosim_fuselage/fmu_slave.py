@@ -105,6 +105,7 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
                                      "station acceleration [m/s^2]")
 
         self._register_junction_mass()
+        self._register_transient_options()
 
     # ------------------------------------------------------------------ variables
     def _register_junction_mass(self):
@@ -119,6 +120,27 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
                 description="lumped junction mass, R0 [kg, kg m, kg m^2]",
                 getter=lambda i=i, j=j: float(self.junction_mass[i, j]), setter=setter))
+
+    def _register_transient_options(self):
+        """transient.start and transient.rho_inf: how the transient march starts and its
+        numerical damping (docs/interface-inertia.md); neither changes the periodic answer."""
+        self.transient_start = "static"
+        self.transient_rho_inf = 1.0
+        self.register_variable(String(
+            contract.FUSELAGE_TRANSIENT_START, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start="static",
+            description="transient mode: 'static' starts in static equilibrium with the first hub-load "
+                        "input (free-free: its rigid-body part balanced by the trim integral), 'rest' "
+                        "undeformed at rest",
+            getter=lambda: self.transient_start,
+            setter=lambda v: setattr(self, "transient_start", str(v))))
+        self.register_variable(Real(
+            contract.FUSELAGE_TRANSIENT_RHO_INF, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=1.0,
+            description="transient mode: spectral radius at infinite frequency of the generalized-alpha "
+                        "march, in [0, 1]; 1 = Newmark average acceleration (no numerical damping)",
+            getter=lambda: float(self.transient_rho_inf),
+            setter=lambda v: setattr(self, "transient_rho_inf", float(v))))
 
     def _apply_junction_mass(self):
         if not np.array_equal(self._applied_mass, self.junction_mass):
@@ -160,6 +182,12 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
             self._fail(f"parameter harmonics must be in 0..{H_MAX}, got {self.harmonics}")
         if self.mode == "periodic" and not (np.isfinite(self.omega) and self.omega > 0):
             self._fail(f"parameter omega must be > 0 in periodic mode, got {self.omega}")
+        if self.transient_start not in contract.FUSELAGE_TRANSIENT_STARTS:
+            self._fail(f"parameter {contract.FUSELAGE_TRANSIENT_START} must be one of "
+                       f"{', '.join(contract.FUSELAGE_TRANSIENT_STARTS)}, got {self.transient_start!r}")
+        if not 0.0 <= self.transient_rho_inf <= 1.0:
+            self._fail(f"parameter {contract.FUSELAGE_TRANSIENT_RHO_INF} must be in [0, 1], "
+                       f"got {self.transient_rho_inf}")
 
     # ------------------------------------------------------------------ stepping
     def _step(self, current_time: float, step_size: float) -> None:
@@ -192,14 +220,14 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
         if not h > 0:
             self._fail(f"transient doStep needs a step size > 0, got {h}")
         if self._integrator is None:
-            self._integrator = NewmarkIntegrator(self.model)
+            self._integrator = NewmarkIntegrator(self.model, self.transient_rho_inf)
             if self._s["integrator"] is not None:
                 self._integrator.set_state(self._s["integrator"])
         f_hub = self._s["in_t"]
         if not np.all(np.isfinite(f_hub)):
             self._fail("non-finite hub-load input")
         m = self.model
-        self._integrator.step(m.B @ f_hub, h)
+        self._integrator.step(m.B @ f_hub, h, start=self.transient_start)
         it = self._integrator
         out = np.stack([m.out_rows @ it.u, m.out_rows @ it.v, m.out_rows @ it.a])
         self._s["out_jt"] = out[:, :6].copy()
@@ -214,12 +242,15 @@ class FuselageSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slav
     # and are kept.
     def _extra_state(self):
         return {"mode": self.mode, "omega": self.omega, "harmonics": self.harmonics,
-                "junction_mass": self.junction_mass.copy()}
+                "junction_mass": self.junction_mass.copy(),
+                "transient": (self.transient_start, self.transient_rho_inf)}
 
     def _restore_extra(self, extra) -> None:
         self.mode, self.omega, self.harmonics = extra["mode"], extra["omega"], extra["harmonics"]
         if "junction_mass" in extra:
             self.junction_mass = extra["junction_mass"].copy()
+        if "transient" in extra:
+            self.transient_start, self.transient_rho_inf = extra["transient"]
         if self._integrator is not None:      # re-sync the Newmark integrator with `_s`
             if self._s["integrator"] is None:
                 self._integrator = None

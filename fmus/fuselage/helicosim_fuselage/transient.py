@@ -1,10 +1,23 @@
-"""Transient response of the airframe: implicit Newmark integration of eq. (32),
-average acceleration (gamma = 1/2, beta = 1/4: unconditionally stable, second order, no
-numerical damping). The effective matrix K + 4/h^2 M + 2/h C (+ the rank-r trim and
-modal-damping terms, see model.py) is factorized once per step size and reused.
+"""Transient response of the airframe: implicit integration of eq. (32).
+
+rho_inf = 1 (the default): Newmark average acceleration (gamma = 1/2, beta = 1/4:
+unconditionally stable, second order, no numerical damping). rho_inf < 1: the
+generalized-alpha method (Chung & Hulbert 1993) in the form of Arnold & Bruls (2007), as
+the rotor's blades use (helicosim_rotor/transient.py): the physical acceleration satisfies
+eq. (32) exactly at every step end, a pseudo-acceleration carries the Newmark update,
+
+    u+ = u + h v + h^2 (1/2 - beta) p + h^2 beta p+,   v+ = v + h (1 - gamma) p + h gamma p+,
+    (1 - alpha_m) p+ + alpha_m p = (1 - alpha_f) a+ + alpha_f a,
+
+second order, with the spectral radius rho_inf at infinite frequency: the step-to-step
+oscillation of stiff DOFs (which the average-acceleration scheme keeps undamped in its
+acceleration) decays, and the low modes are left almost untouched. rho_inf = 1 reduces to
+the average-acceleration scheme (p = a). The effective matrix K + g1 M + g2 C (+ the
+rank-r trim and modal-damping terms, see model.py), g1 = 1 / (beta h^2 c), g2 = gamma /
+(beta h), c = (1 - alpha_f) / (1 - alpha_m), is factorized once per step size and reused.
 
 The free-free trim controller f = -M R (k_p q + k_d q' + k_i z), q = R^T M u, z' = q,
-is integrated with the trapezoidal rule, consistent with the average-acceleration scheme.
+is integrated with the trapezoidal rule.
 """
 from __future__ import annotations
 
@@ -15,38 +28,56 @@ from .model import FuselageModel, LowRankSolver
 
 
 class NewmarkIntegrator:
-    """State: u, v, a (reduced DOFs), z (trim integral, 6) and the time t."""
+    """State: u, v, a (reduced DOFs; a the physical acceleration), p (the generalized-alpha
+    pseudo-acceleration, = a when rho_inf = 1), z (trim integral, 6) and the time t."""
 
-    def __init__(self, model: FuselageModel):
+    def __init__(self, model: FuselageModel, rho_inf: float = 1.0):
         self.model = model
         n = model.n
         self.u = np.zeros(n)
         self.v = np.zeros(n)
         self.a = np.zeros(n)
+        self.p = np.zeros(n)
         self.z = np.zeros(6)
         self.started = False
         self._solvers: dict[float, LowRankSolver] = {}
         self._mass_solver = None
+        self.rho_inf = float(rho_inf)
+        r = self.rho_inf
+        self.alpha_m = (2 * r - 1) / (r + 1)
+        self.alpha_f = r / (r + 1)
+        self.gamma = 0.5 + self.alpha_f - self.alpha_m
+        self.beta = 0.25 * (self.gamma + 0.5) ** 2
 
     # state handling (copies, for FMU get/set state)
     def get_state(self):
-        return (self.u.copy(), self.v.copy(), self.a.copy(), self.z.copy(), self.started)
+        return (self.u.copy(), self.v.copy(), self.a.copy(), self.z.copy(), self.started, self.p.copy())
 
     def set_state(self, state):
-        u, v, a, z, started = state
+        u, v, a, z, started = state[:5]
         self.u, self.v, self.a, self.z, self.started = u.copy(), v.copy(), a.copy(), z.copy(), started
+        self.p = state[5].copy() if len(state) > 5 else a.copy()
+
+    def _gains(self, h: float):
+        """(g1, g2): u+ = u~ + (1/g1) a+, v+ = v~ + (g2/g1) a+ (the average-acceleration
+        scheme's 4/h^2 and 2/h when rho_inf = 1)."""
+        if self.rho_inf == 1.0:
+            return 4.0 / h**2, 2.0 / h
+        c = (1 - self.alpha_f) / (1 - self.alpha_m)
+        return 1.0 / (self.beta * h * h * c), self.gamma / (self.beta * h)
 
     def _solver(self, h: float) -> LowRankSolver:
         if h not in self._solvers:
             if len(self._solvers) >= 4:          # variable step sizes: keep the newest few
                 self._solvers.pop(next(iter(self._solvers)))
             m = self.model
-            a = (m.K + (4.0 / h**2) * m.inertia() + (2.0 / h) * m.C).tocsc()
+            g1, g2 = self._gains(h)
+            a = (m.K + g1 * m.inertia() + g2 * m.C).tocsc()
             s_trim = None
             if m.free_free:
                 kp, kd, ki = m.trim_gains
-                s_trim = kp + 2.0 * kd / h + 0.5 * h * ki
-            u, s = m.lowrank_terms(s_trim, 2.0 / h)
+                s_trim = kp + g2 * kd + 0.5 * h * ki
+            u, s = m.lowrank_terms(s_trim, g2)
             self._solvers[h] = LowRankSolver(a, u, s)
         return self._solvers[h]
 
@@ -78,12 +109,35 @@ class NewmarkIntegrator:
             except RuntimeError:
                 a[md] = spla.lsqr(mm, r[md], atol=1e-14, btol=1e-14)[0]
         self.a = a
+        self.p = a.copy()
         self.started = True
 
-    def step(self, f: np.ndarray, h: float):
-        """Advance by h with the load f held over the step (equilibrium at t + h)."""
+    def start_static(self, f: np.ndarray):
+        """Start in static equilibrium with the load f instead of at rest: u = the static
+        deflection (grounded: K^-1 f; free-free: the inertia-relief deflection, whose
+        rigid-body coordinates are zero) and, free-free, the trim integral that balances the
+        rigid-body part of f (k_i z = R^T f, R M-orthonormal), so that the airframe neither
+        rings under a suddenly applied load nor drifts away under its mean; v = a = 0. Only
+        the initial state differs from a start at rest: the equations, and so the periodic
+        steady state, are the same."""
+        m = self.model
+        self.u = m.static(f)
+        self.v = np.zeros(m.n)
+        if m.free_free:
+            self.z = (m.R.T @ f) / m.trim_gains[2]
+        self.start(f)
+
+    def step(self, f: np.ndarray, h: float, start: str = "rest"):
+        """Advance by h with the load f held over the step (equilibrium at t + h). The
+        first step starts at rest (start = "rest") or in static equilibrium with f
+        ("static", start_static)."""
         if not self.started:
-            self.start(f)
+            if start == "static":
+                self.start_static(f)
+            else:
+                self.start(f)
+        if self.rho_inf != 1.0:
+            return self._step_alpha(f, h)
         m = self.model
         u, v, a = self.u, self.v, self.a
         rhs = f + m.inertia() @ ((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
@@ -100,4 +154,33 @@ class NewmarkIntegrator:
         an = (4.0 / h**2) * (un - u) - (4.0 / h) * v - a
         if m.free_free:
             self.z = self.z + 0.5 * h * (m.R.T @ (m.M @ u) + m.R.T @ (m.M @ un))
-        self.u, self.v, self.a = un, vn, an
+        self.u, self.v, self.a, self.p = un, vn, an, an
+
+    def _step_alpha(self, f: np.ndarray, h: float):
+        """One generalized-alpha step (rho_inf < 1): the predictor u~, v~ of the update with
+        a+ = 0, then the linear equilibrium at t + h for u+ (the same matrix structure as
+        the average-acceleration step, with g1, g2 of _gains)."""
+        m = self.model
+        am, af, g, b = self.alpha_m, self.alpha_f, self.gamma, self.beta
+        u, v, a, p = self.u, self.v, self.a, self.p
+        p0 = (af * a - am * p) / (1 - am)                 # p+ = p0 + c a+
+        ut = u + h * v + h * h * ((0.5 - b) * p + b * p0)
+        vt = v + h * ((1 - g) * p + g * p0)
+        g1, g2 = self._gains(h)
+        w = g2 * ut - vt                                  # v+ = g2 u+ - w
+        rhs = f + m.inertia() @ (g1 * ut) + m.C @ w
+        if m.free_free:
+            kp, kd, ki = m.trim_gains
+            mr = m.M @ m.R
+            q = m.R.T @ (m.M @ u)
+            rhs = rhs + mr @ (kd * (m.R.T @ (m.M @ w)) - ki * (self.z + 0.5 * h * q))
+        md = m.damping_lowrank()
+        if md is not None:
+            rhs = rhs + md[0] @ (md[1] * (md[0].T @ w))
+        un = self._solver(h).solve(rhs)
+        an = g1 * (un - ut)
+        vn = g2 * un - w
+        pn = p0 + (1 - af) / (1 - am) * an
+        if m.free_free:
+            self.z = self.z + 0.5 * h * (m.R.T @ (m.M @ u) + m.R.T @ (m.M @ un))
+        self.u, self.v, self.a, self.p = un, vn, an, pn

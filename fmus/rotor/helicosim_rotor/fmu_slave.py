@@ -199,6 +199,8 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None
+            elif s["mode"] == "transient" and self._model.transient is None:
+                self._initial_transient_outputs()
         except InputError as exc:
             self._init_error = f"bad parameter {exc.key}: {exc.message}"
         except Exception as exc:
@@ -253,6 +255,22 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         s = self._s
         d, v, a = s["j_disp"], s["j_vel"], s["j_acc"]
         return HubMotion(d[:3].copy(), d[3:].copy(), v[:3].copy(), v[3:].copy(), a[:3].copy(), a[3:].copy())
+
+    def _initial_transient_outputs(self):
+        """Transient mode: the hub loads of the march's start state (t = 0, quasi-static
+        equilibrium with the junction input set before initialization) are the outputs from
+        initialization on, so a master that exchanges before the first doStep (Jacobi)
+        hands the fuselage the start load rather than zero. The march itself starts at the
+        first doStep, as before."""
+        s, m = self._s, self._model
+        hub = self._hub_now()
+        m.start_transient(0.0, hub=hub)
+        try:
+            out = m.transient_outputs(hub)
+        finally:
+            m.transient = None
+        if np.all(np.isfinite(out["loads"])):
+            s["hub"][:] = out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
 
     def _transient_step(self, t: float, h: float):
         s, m = self._s, self._model
