@@ -29,9 +29,10 @@ SCENARIO = REPO / "scenarios" / "hover-shaft-only.toml"
 SPR = 64
 
 
-def coupled(fmu_dir, rotor_fmu, placement, spr=SPR):
-    """(rotor, fuselage, M or None, h) initialized in mode transient."""
-    s = load_scenario(SCENARIO, RIGID, purpose="run")
+def coupled(fmu_dir, rotor_fmu, placement, spr=SPR, fus=None, sets=(), scenario=SCENARIO, base=RIGID):
+    """(rotor, fuselage, M or None, h) initialized in mode transient; fus: more fuselage
+    parameters (transient.rho_inf), sets: scenario overrides after `base`."""
+    s = load_scenario(scenario, list(base) + list(sets), purpose="run")
     fus_path = build_fuselage(Path(s["fuselage.airframe"]), fmu_dir)
     r = Fmu(rotor_fmu, role="rotor")
     f = Fmu(fus_path, role="fuselage")
@@ -43,7 +44,7 @@ def coupled(fmu_dir, rotor_fmu, placement, spr=SPR):
     r.initialize(0.0)
     M = interface_inertia.rotor_inertia(r) if split else None
     f.set_parameters({"mode": "transient", "omega": s["rotor.omega"], "harmonics": 8,
-                      **(interface_inertia.fuselage_parameters(M) if split else {})})
+                      **(interface_inertia.fuselage_parameters(M) if split else {}), **(fus or {})})
     f.initialize(0.0)
     return r, f, M, 2 * np.pi / s["rotor.omega"] / spr
 
@@ -53,14 +54,16 @@ def test_without_the_split_explicit_coupling_diverges(order, fmu_dir, rotor_fmu)
     r, f, M, h = coupled(fmu_dir, rotor_fmu, "rotor")
     with r, f:
         res = march(r, f, h, 20, order=order)
-    assert res.diverged and res.completed <= 10, res.message
+    # measured: diverged at step 11 (Jacobi) and 7 (Gauss-Seidel) from the fuselage's static
+    # start (7 and 4-5 from rest)
+    assert res.diverged and res.completed <= 12, res.message
 
 
 def test_gauss_seidel_with_the_instantaneous_inertia_is_stable(fmu_dir, rotor_fmu, tmp_path):
     # 3 revolutions at 64 steps/rev: the start-up oscillation decays (peak-to-peak Fz of the
-    # third revolution below half the first's; measured 7.6e3 -> 1.0e3 N) and the mean
-    # thrust of the third is within 2 % of the periodic answer (measured 0.8 %: the march
-    # starts from rest, the inflow and the airframe still settle)
+    # third revolution below half the first's; measured 36 -> 0.67 N from the fuselage's
+    # static start, 7.6e3 -> 1.0e3 N from rest) and the mean thrust of the third is within
+    # 2 % of the periodic answer (measured 2e-6 from the static start, 0.8 % from rest)
     r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous")
     with r, f:
         res = march(r, f, h, 3 * SPR, order="gauss-seidel", inertia=M)
@@ -144,20 +147,110 @@ def test_transient_needs_a_fuselage(tmp_path, capsys):
     assert "coupling.mode" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("order, spr, stable", [
-    ("gauss-seidel", 16, True),      # the coarsest step the rotor's collocation allows (7 harmonics)
-    ("jacobi", 64, False),           # Jacobi with the split: fails within 3 revolutions (measured 2.4)
-])
-def test_stability_limit(order, spr, stable, fmu_dir, rotor_fmu):
+def _stable(r, f, M, h, spr, order, revs):
+    """(stable, march result or None): the march completes `revs` revolutions and the
+    peak-to-peak roll/pitch junction acceleration of the last revolution is not larger than
+    the first's (the start-up oscillation decays instead of growing)."""
     from helicosim.errors import FmuError
-    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", spr=spr)
+    try:
+        res = march(r, f, h, revs * spr, order=order, inertia=M)
+    except FmuError:                 # the rotor's implicit step fails on the growing motion
+        return False, None
+    if res.diverged or res.completed < revs * spr:
+        return False, res
+    acc = res.junction[1:, 2, 3:5]
+    p2p = [np.max(np.ptp(acc[k * spr:(k + 1) * spr], axis=0)) for k in range(revs)]
+    return bool(p2p[-1] <= p2p[0]), res
+
+
+# The stability table of docs/interface-inertia.md (rigid blades, hover, the instantaneous
+# inertia on the fuselage, the fuselage's static start): Gauss-Seidel is stable from 16
+# to 128 steps/rev with the average-acceleration fuselage (rho_inf = 1); Jacobi needs the
+# fuselage's numerical damping (rho_inf = 0.3) at 32-64 steps/rev. A stable march settles
+# to the periodic answer's mean thrust (harmonic balance, another method) within 1e-4
+# (measured 1e-6: 23 913.7 N against 23 913.8 N).
+@pytest.mark.parametrize("order, spr, rho, stable", [
+    ("gauss-seidel", 16, 1.0, True),  # the coarsest step the rotor's collocation allows (7 harmonics)
+    ("jacobi", 64, 1.0, False),       # Jacobi, average acceleration: the hub's roll/pitch rocking on
+                                      # the mast (18/rev, 2 steps of delay) grows; fails in 3 revolutions
+    ("jacobi", 64, 0.3, True),
+    ("jacobi", 32, 0.3, True),
+])
+def test_stability_limit(order, spr, rho, stable, fmu_dir, rotor_fmu, periodic_fz):
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", spr=spr,
+                         fus={"transient.rho_inf": rho})
     with r, f:
-        try:
-            res = march(r, f, h, 3 * spr, order=order, inertia=M)
-            ok = not res.diverged and res.completed == 3 * spr
-        except FmuError:             # the rotor's implicit step fails on the growing motion
-            ok = False
+        ok, res = _stable(r, f, M, h, spr, order, 4)
     assert ok == stable
+    if ok:
+        assert abs(np.mean(res.hub[1 + 3 * spr:, 2]) - periodic_fz) < 1e-4 * periodic_fz
+
+
+@pytest.fixture(scope="module")
+def periodic_fz(fmu_dir, tmp_path_factory):
+    p = helicosim.run(SCENARIO, RIGID + ["coupling.acceleration=iqn-ils", "coupling.max_iterations=60"],
+                      mcap=tmp_path_factory.mktemp("p") / "p.mcap", fmu_dir=fmu_dir)
+    assert p.converged
+    return p.hub_loads[2, 0]
+
+
+def _airframe_copy(tmp_path, trim_frequency):
+    src = REPO / "fmus" / "fuselage" / "airframes" / "as350-class.toml"
+    text = src.read_text()
+    assert "trim_frequency = 0.1 " in text
+    dst = tmp_path / "as350-class-trim.toml"
+    dst.write_text(text.replace("trim_frequency = 0.1 ", f"trim_frequency = {trim_frequency} "))
+    return dst
+
+
+@pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
+def test_as350_class_with_a_faster_trim_is_stable(order, fmu_dir, rotor_fmu, tmp_path):
+    # The free-free as350-class airframe: the coupled model itself (no gravity, the
+    # 0.1 Hz trim controller as the pilot) has a lateral/roll divergence (below); with the
+    # controller at 2 Hz the explicit march at 64 steps/rev is stable in both orders
+    # (fuselage rho_inf = 0.3) and its mean thrust settles within 1e-4 of the periodic
+    # answer of the same airframe (measured: both 23 914 N to 5 digits after 3 revolutions)
+    af = _airframe_copy(tmp_path, 2.0)
+    sets = [f"fuselage.airframe={af}"]
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", fus={"transient.rho_inf": 0.3},
+                         sets=sets, scenario=REPO / "scenarios" / "hover.toml")
+    with r, f:
+        ok, res = _stable(r, f, M, h, SPR, order, 4)
+    assert ok
+    p = helicosim.run(REPO / "scenarios" / "hover.toml", RIGID + sets + ["coupling.max_iterations=60"],
+                      mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
+    assert p.converged
+    assert abs(np.mean(res.hub[1 + 3 * SPR:, 2]) - p.hub_loads[2, 0]) < 1e-4 * p.hub_loads[2, 0]
+
+
+@pytest.mark.slow
+def test_as350_class_lateral_divergence_is_the_models_not_the_couplings(fmu_dir, rotor_fmu):
+    # With the shipped 0.1 Hz trim the explicit Gauss-Seidel march and the same march with 3
+    # passes per step (FMU-state rollback, nearly implicit coupling) agree: the lateral
+    # velocity and roll rate grow alike (measured 1.6x per revolution, -0.03 -> -0.33 m/s
+    # in 5 revolutions): a property of the coupled equations (a free airframe without
+    # gravity whose "pilot" is slower than the motion), not of the explicit coupling.
+    # 2 revolutions; the junction velocities agree within 2 % of the explicit march's.
+    out = []
+    for passes in (1, 3):
+        r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", scenario=REPO / "scenarios" / "hover.toml")
+        with r, f:
+            res = march(r, f, h, 2 * SPR, order="gauss-seidel", inertia=M, iterations=passes)
+        assert not res.diverged
+        out.append(res.junction[-1, 1])
+    assert abs(out[0][1]) > 0.03                  # the lateral velocity grows (m/s)
+    assert np.max(np.abs(out[0] - out[1])) < 0.02 * np.max(np.abs(out[0])), out
+
+
+def test_elastic_blades_are_beyond_the_limit(fmu_dir, rotor_fmu):
+    # NOT achieved (docs/interface-inertia.md): elastic blades (4 elements) on the
+    # shaft-only airframe fail within 0.1 s with the instantaneous split, the fuselage's
+    # static start and numerical damping (rho_inf = 0.3); measured: 0.09 s (GS, 64 steps/rev)
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", fus={"transient.rho_inf": 0.3},
+                         base=["rotor.blade.elements=4"])
+    with r, f:
+        ok, _ = _stable(r, f, M, h, SPR, "gauss-seidel", 1)
+    assert not ok
 
 
 def test_collective_step_event(fmu_dir, tmp_path):

@@ -80,6 +80,10 @@ MASTER_KEYS: tuple[Key, ...] = (
     Key("transient.iterations", "integer", "", 1,
         "passes per step, each after rolling both FMUs back to the step start (FMU state); 1 = explicit",
         check=at_least(1)),
+    Key("transient.rho_inf", "real", "", 0.3,
+        "the fuselage FMU's numerical damping in the march (its parameter transient.rho_inf: "
+        "spectral radius at infinite frequency, 1 = none); 0.3 keeps Jacobi stable at 32-64 steps/rev "
+        "(docs/interface-inertia.md)", check=between(0.0, 1.0)),
     Key("transient.compare_periodic", "boolean", "", False,
         "after the march, also run the periodic partition iteration of the same scenario and report "
         "the difference of the last revolution's hub-load harmonics to it (summary: transient.periodic)"),

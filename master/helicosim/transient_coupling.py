@@ -135,6 +135,14 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     return result
 
 
+def fuselage_transient_parameters(scenario, fuselage: Fmu | None = None) -> dict:
+    """The fuselage FMU's optional transient parameters of a scenario (transient.rho_inf;
+    transient.start stays at its default, "static"), those the FMU has when `fuselage` is
+    given (a third-party fuselage FMU may have none)."""
+    out = {contract.FUSELAGE_TRANSIENT_RHO_INF: float(scenario["transient.rho_inf"])}
+    return {k: v for k, v in out.items() if fuselage is None or fuselage.has(k)}
+
+
 def control_events(events, rotor: Fmu, h: float, on_set=None) -> list:
     """march() events of `[[transient.events]]` rows {time, key, value, ramp}: the tunable
     rotor control `key` goes from its value when the event starts to `value`, linearly over
@@ -196,7 +204,7 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     params = {"mode": "transient", **rotor_parameters(scenario)}
     split, note = interface_inertia.choose(scenario["coupling.interface_inertia"], rotor, fuselage_path)
     if split:
-        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
+        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"], h))
     rotor.set_parameters(params)
     rotor.initialize(0.0)
     inertia = interface_inertia.rotor_inertia(rotor) if split else None
@@ -206,7 +214,8 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     fus = Fmu(fuselage_path, role="fuselage")
     fmus.append(fus)
     fus.set_parameters({"mode": "transient", "omega": omega, "harmonics": n,
-                        **(interface_inertia.fuselage_parameters(inertia) if split else {})})
+                        **(interface_inertia.fuselage_parameters(inertia) if split else {}),
+                        **fuselage_transient_parameters(scenario, fus)})
     fus.initialize(0.0)
     log.metadata("helicosim.transient", {"steps_per_rev": str(spr), "revolutions": str(revs),
                                          "order": order, "iterations": str(iterations), "h": repr(h)})
