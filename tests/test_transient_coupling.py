@@ -148,9 +148,10 @@ def test_transient_needs_a_fuselage(tmp_path, capsys):
 
 
 def _stable(r, f, M, h, spr, order, revs):
-    """(stable, march result or None): the march completes `revs` revolutions and the
-    peak-to-peak roll/pitch junction acceleration of the last revolution is not larger than
-    the first's (the start-up oscillation decays instead of growing)."""
+    """(stable, march result or None): the march completes `revs` revolutions and settles
+    toward a periodic state: the change of the roll/pitch junction acceleration from one
+    revolution to the next is smaller at the end than from the 2nd to the 3rd revolution
+    (a growing coupling mode makes it grow; the start-up transient decays)."""
     from helicosim.errors import FmuError
     try:
         res = march(r, f, h, revs * spr, order=order, inertia=M)
@@ -159,16 +160,16 @@ def _stable(r, f, M, h, spr, order, revs):
     if res.diverged or res.completed < revs * spr:
         return False, res
     acc = res.junction[1:, 2, 3:5]
-    p2p = [np.max(np.ptp(acc[k * spr:(k + 1) * spr], axis=0)) for k in range(revs)]
-    return bool(p2p[-1] <= p2p[0]), res
+    d = [np.max(np.abs(acc[k * spr:(k + 1) * spr] - acc[(k - 1) * spr:k * spr])) for k in range(1, revs)]
+    return bool(d[-1] < d[1]), res
 
 
 # The stability table of docs/interface-inertia.md (rigid blades, hover, the instantaneous
-# inertia on the fuselage, the fuselage's static start): Gauss-Seidel is stable from 16
-# to 128 steps/rev with the average-acceleration fuselage (rho_inf = 1); Jacobi needs the
-# fuselage's numerical damping (rho_inf = 0.3) at 32-64 steps/rev. A stable march settles
-# to the periodic answer's mean thrust (harmonic balance, another method) within 1e-4
-# (measured 1e-6: 23 913.7 N against 23 913.8 N).
+# inertia on the fuselage, the fuselage's static start): Gauss-Seidel settles from 16 to
+# 64 steps/rev; Jacobi needs the fuselage's numerical damping (rho_inf = 0.3) at 32-64
+# steps/rev. 6 revolutions each. A stable march settles to the periodic answer's mean
+# thrust (harmonic balance, another method) within 1e-4 (measured 1e-6: 23 913.7 N
+# against 23 913.8 N).
 @pytest.mark.parametrize("order, spr, rho, stable", [
     ("gauss-seidel", 16, 1.0, True),  # the coarsest step the rotor's collocation allows (7 harmonics)
     ("jacobi", 64, 1.0, False),       # Jacobi, average acceleration: the hub's roll/pitch rocking on
@@ -180,10 +181,10 @@ def test_stability_limit(order, spr, rho, stable, fmu_dir, rotor_fmu, periodic_f
     r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", spr=spr,
                          fus={"transient.rho_inf": rho})
     with r, f:
-        ok, res = _stable(r, f, M, h, spr, order, 4)
+        ok, res = _stable(r, f, M, h, spr, order, 6)
     assert ok == stable
     if ok:
-        assert abs(np.mean(res.hub[1 + 3 * spr:, 2]) - periodic_fz) < 1e-4 * periodic_fz
+        assert abs(np.mean(res.hub[1 + 5 * spr:, 2]) - periodic_fz) < 1e-4 * periodic_fz
 
 
 @pytest.fixture(scope="module")
@@ -209,18 +210,18 @@ def test_as350_class_with_a_faster_trim_is_stable(order, fmu_dir, rotor_fmu, tmp
     # 0.1 Hz trim controller as the pilot) has a lateral/roll divergence (below); with the
     # controller at 2 Hz the explicit march at 64 steps/rev is stable in both orders
     # (fuselage rho_inf = 0.3) and its mean thrust settles within 1e-4 of the periodic
-    # answer of the same airframe (measured: both 23 914 N to 5 digits after 3 revolutions)
+    # answer of the same airframe (measured: both 23 914 N to 5 digits in the 6th revolution)
     af = _airframe_copy(tmp_path, 2.0)
     sets = [f"fuselage.airframe={af}"]
     r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", fus={"transient.rho_inf": 0.3},
                          sets=sets, scenario=REPO / "scenarios" / "hover.toml")
     with r, f:
-        ok, res = _stable(r, f, M, h, SPR, order, 4)
+        ok, res = _stable(r, f, M, h, SPR, order, 6)
     assert ok
     p = helicosim.run(REPO / "scenarios" / "hover.toml", RIGID + sets + ["coupling.max_iterations=60"],
                       mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
     assert p.converged
-    assert abs(np.mean(res.hub[1 + 3 * SPR:, 2]) - p.hub_loads[2, 0]) < 1e-4 * p.hub_loads[2, 0]
+    assert abs(np.mean(res.hub[1 + 5 * SPR:, 2]) - p.hub_loads[2, 0]) < 1e-4 * p.hub_loads[2, 0]
 
 
 @pytest.mark.slow
