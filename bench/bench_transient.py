@@ -93,6 +93,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--revs", type=int, default=16)
+    ap.add_argument("--elastic-revs", type=int, default=4)
     a = ap.parse_args(argv)
     so, hv = "hover-shaft-only.toml", "hover.toml"
     cases = [(so, "rigid", "rotor", "gauss-seidel", 64, 1.0)]
@@ -118,7 +119,7 @@ def main(argv=None):
                          .replace("trim_frequency = 0.1 ", "trim_frequency = 2.0 "))
         for c in cases:
             sets = [f"fuselage.airframe={trim2}"] if len(c) > 6 else []
-            revs = a.revs if c[1] == "rigid" else 1
+            revs = a.revs if c[1] == "rigid" else a.elastic_revs
             row = case(fmu_dir, *c[:5], revs, c[5], sets)
             row["airframe_trim_2Hz"] = bool(sets)
             rows.append(row)

@@ -1,10 +1,14 @@
 """Transient fixed-step coupling of the rotor and fuselage FMUs (docs/interface-inertia.md).
 
-The stability limit found (rigid blades, shaft-only airframe, hover): without the split the
-explicit coupling diverges within 8 steps (the added-mass instability, issue 10); with the
-rotor's instantaneous inertia on the fuselage, Gauss-Seidel at 64 steps/rev is stable and
-settles to the periodic answer's mean thrust. Checked against the periodic partition
-iteration of the same scenario (another method: harmonic balance, no time march).
+The stability limit found (rigid blades, hover): without the split the explicit coupling
+diverges within 12 steps (the added-mass instability, issue 10); with the rotor's
+instantaneous inertia on the fuselage and the fuselage's static start, Gauss-Seidel is
+stable at 16-32 steps/rev (to 64 with the fuselage's numerical damping rho_inf = 0.3) and
+Jacobi at 16-64 with rho_inf = 0.3, on the shaft-only airframe and on the as350-class one
+with a trim controller faster than the model's lateral divergence; elastic blades are
+beyond the limit. Checked against the periodic partition iteration of the same scenario
+(another method: harmonic balance, no time march). Also: [[transient.events]] control
+steps and ramps, and the second-order convergence of the settled march (slow).
 """
 from __future__ import annotations
 
@@ -165,9 +169,9 @@ def _stable(r, f, M, h, spr, order, revs):
 
 
 # The stability table of docs/interface-inertia.md (rigid blades, hover, the instantaneous
-# inertia on the fuselage, the fuselage's static start): Gauss-Seidel settles from 16 to
-# 64 steps/rev; Jacobi needs the fuselage's numerical damping (rho_inf = 0.3) at 32-64
-# steps/rev. 6 revolutions each. A stable march settles to the periodic answer's mean
+# inertia on the fuselage, the fuselage's static start): Gauss-Seidel settles at 16-32
+# steps/rev undamped and to 64 with the fuselage's numerical damping (rho_inf = 0.3);
+# Jacobi needs rho_inf = 0.3 (16-64 steps/rev). 6 revolutions each. A stable march settles to the periodic answer's mean
 # thrust (harmonic balance, another method) within 1e-4 (measured 1e-6: 23 913.7 N
 # against 23 913.8 N).
 @pytest.mark.parametrize("order, spr, rho, stable", [
@@ -325,3 +329,38 @@ def test_events_need_the_transient_mode(tmp_path, capsys):
     sc.write_text('configuration = "rigid-hub"\n[[transient.events]]\ntime = 0.1\nkey = "flight.theta0"\nvalue = 0.1\n')
     assert main(["run", str(sc)]) == 2
     assert "transient.events: control events need coupling.mode = 'transient'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_settled_march_converges_to_the_periodic_answer_at_second_order(fmu_dir, rotor_fmu, tmp_path):
+    # hover-shaft-only, rigid blades, Gauss-Seidel, the instantaneous split, fuselage
+    # rho_inf = 0.3, 30 revolutions at 16 and 32 steps/rev. In hover the hub loads are
+    # steady, so the coupling's one-step lag of the junction motion does not act on the
+    # settled answer; the blades' 1/rev flapping (cyclic pitch) carries the blade
+    # integrator's (generalized-alpha) second-order error. Against the periodic partition
+    # iteration (harmonic balance, converged to 1e-12): the largest error of blade 1's
+    # (beta0, beta1c, beta1s) falls by 2^p, observed p between 1.6 and 2.6 (measured 1.94:
+    # 1.26e-4 and 3.28e-5 rad); the march has settled (rev-to-rev change below 1/5 of the
+    # error; measured 1.6e-7 and 2.9e-6 rad). 64 steps/rev does not settle in 30
+    # revolutions (docs/interface-inertia.md).
+    from helicosim_fmi import fourier
+    p = helicosim.run(SCENARIO, RIGID + ["coupling.acceleration=iqn-ils", "coupling.max_iterations=100",
+                                         "coupling.tolerance=1e-12"], mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
+    assert p.converged
+    ref = np.asarray(p.blade["flap"])[0]
+    n = (ref.shape[-1] - 1) // 2
+    errs = []
+    for spr in (16, 32):
+        r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", spr=spr, fus={"transient.rho_inf": 0.3})
+        flap = []
+        with r, f:
+            march(r, f, h, 30 * spr, order="gauss-seidel", inertia=M, on_step=lambda *a: flap.append(r.get("blade1.flap")))
+        fl = np.array(flap)
+        last, prev = (fourier.from_samples(np.roll(fl[len(fl) - (k + 1) * spr:len(fl) - k * spr], 1), n, axis=0)
+                      for k in (0, 1))
+        pick = [0, 1, 1 + n]
+        err = np.max(np.abs(last[pick] - ref[pick]))
+        assert np.max(np.abs(last - prev)) < 0.2 * err, (spr, err, np.max(np.abs(last - prev)))
+        errs.append(err)
+    order = np.log2(errs[0] / errs[1])
+    assert 1.6 < order < 2.6, (errs, order)
