@@ -364,3 +364,20 @@ def test_settled_march_converges_to_the_periodic_answer_at_second_order(fmu_dir,
         errs.append(err)
     order = np.log2(errs[0] / errs[1])
     assert 1.6 < order < 2.6, (errs, order)
+
+
+def test_fuselage_transient_parameters_only_those_the_fmu_has():
+    # a third-party fuselage FMU without helicosim's optional transient parameters gets none
+    from helicosim.scenario import load_scenario_data
+    from helicosim.transient_coupling import fuselage_transient_parameters
+
+    class Fake:
+        def __init__(self, names):
+            self.names = set(names)
+
+        def has(self, name):
+            return name in self.names
+
+    sc = load_scenario_data('configuration = "rigid-hub"\n', ["transient.rho_inf=0.5"], cwd=REPO)
+    assert fuselage_transient_parameters(sc, Fake({"transient.rho_inf"})) == {"transient.rho_inf": 0.5}
+    assert fuselage_transient_parameters(sc, Fake(())) == {}
