@@ -83,8 +83,8 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     hub = np.full((steps + 1, 6), np.nan)
     junc = np.full((steps + 1, 3, 6), np.nan)
     az = np.full(steps + 1, np.nan)
-    j = np.zeros(18)               # junction motion at t_k (starts at rest)
-    f = np.zeros(6)                # exchanged hub loads at t_k
+    j = np.asarray(f_out.get(), dtype=float)     # junction motion at t_k (the fuselage's outputs
+    f = np.asarray(r_out.get(), dtype=float)     # after initialization), exchanged hub loads at t_k
     junc[0] = 0.0
     result = TransientResult(ts, hub, junc, az, 0)
 
@@ -135,6 +135,40 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     return result
 
 
+def fuselage_transient_parameters(scenario, fuselage: Fmu | None = None) -> dict:
+    """The fuselage FMU's optional transient parameters of a scenario (transient.rho_inf;
+    transient.start stays at its default, "static"), those the FMU has when `fuselage` is
+    given (a third-party fuselage FMU may have none)."""
+    out = {contract.FUSELAGE_TRANSIENT_RHO_INF: float(scenario["transient.rho_inf"])}
+    return {k: v for k, v in out.items() if fuselage is None or fuselage.has(k)}
+
+
+def control_events(events, rotor: Fmu, h: float, on_set=None) -> list:
+    """march() events of `[[transient.events]]` rows {time, key, value, ramp}: the tunable
+    rotor control `key` goes from its value when the event starts to `value`, linearly over
+    `ramp` seconds (0: a step at the first communication point at or after `time`). A ramp
+    sets the control at every communication point t in [time, time + ramp], to the value
+    at the middle of the step that follows (t + h/2, clipped to the ramp's end). on_set(t,
+    key, value) after every change (the MCAP log)."""
+    out = []
+    for ev in sorted(events or (), key=lambda e: e["time"]):
+        t0, key, target, ramp = float(ev["time"]), ev["key"], float(ev["value"]), float(ev.get("ramp", 0.0))
+        start = {}
+
+        def apply(t, t0=t0, key=key, target=target, ramp=ramp, start=start):
+            if "v" not in start:
+                start["v"] = float(rotor.get(key))
+            frac = 1.0 if ramp <= 0 else min(1.0, max(0.0, (t + 0.5 * h - t0) / ramp))
+            value = start["v"] + frac * (target - start["v"])
+            rotor.set_parameters({key: value})
+            if on_set is not None:
+                on_set(t, key, value)
+
+        n = 0 if ramp <= 0 else int(np.ceil(ramp / h - 1e-9))
+        out += [(t0 + i * h, apply) for i in range(n + 1)]
+    return out
+
+
 def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_stop, mcap_path,
                  summary_path, t_start, t_build, fmu_dir=None):
     """`helicosim.run` of a scenario with coupling.mode = "transient" (called from api.run,
@@ -170,7 +204,7 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     params = {"mode": "transient", **rotor_parameters(scenario)}
     split, note = interface_inertia.choose(scenario["coupling.interface_inertia"], rotor, fuselage_path)
     if split:
-        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
+        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"], h))
     rotor.set_parameters(params)
     rotor.initialize(0.0)
     inertia = interface_inertia.rotor_inertia(rotor) if split else None
@@ -180,7 +214,8 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     fus = Fmu(fuselage_path, role="fuselage")
     fmus.append(fus)
     fus.set_parameters({"mode": "transient", "omega": omega, "harmonics": n,
-                        **(interface_inertia.fuselage_parameters(inertia) if split else {})})
+                        **(interface_inertia.fuselage_parameters(inertia) if split else {}),
+                        **fuselage_transient_parameters(scenario, fus)})
     fus.initialize(0.0)
     log.metadata("helicosim.transient", {"steps_per_rev": str(spr), "revolutions": str(revs),
                                          "order": order, "iterations": str(iterations), "h": repr(h)})
@@ -196,8 +231,10 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
             emit("transient-revolution", {"revolution": k // spr, "Fz": float(np.mean(fz[-spr:]))})
 
     t0 = time.perf_counter()
+    events = control_events(scenario["transient.events"], rotor, h,
+                            on_set=lambda t, key, value: log.transient_event(t, key, value))
     res = march(rotor, fus, h, steps, order=order, iterations=iterations, inertia=inertia,
-                on_step=on_step, should_stop=should_stop)
+                events=events, on_step=on_step, should_stop=should_stop)
     wall = time.perf_counter() - t0
     interrupted = bool(res.extra.get("interrupted"))
     done = res.completed == steps and not res.diverged

@@ -26,7 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, metadata, slave_state
-from .hub_inertia import effective_inertia, model_inertia
+from .hub_inertia import effective_inertia, model_inertia, step_inertia
 from .kinematics import HubMotion
 from .parameters import BY_NAME, KEYS, start_values, validate
 from .rotor import RotorModel
@@ -68,6 +68,7 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
             "inertia": np.zeros((6, 6)),        # M_rr (hub_inertia.py), set at initialization
             "inertia_removed": False,           # hub loads without -M_rr a_junction
             "inertia_model": "rigid-body",      # which inertia: hub_inertia.py
+            "inertia_step": 0.0,                # the step of the "step" inertia (0: the rotor's own)
         }
         self._model = None
         self._model_state = None            # a restored model state waiting for the model
@@ -151,8 +152,17 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
             variability=Fmi2Variability.fixed, start="rigid-body",
             description="the inertia of rotor.inertia.* (and removed with hub.inertia_removed): "
                         "'rigid-body' (undeformed rotor, M_rr), 'blade-passage' (the blades' "
-                        "dynamic inertia at N_b Omega) or 'instantaneous' (at infinite frequency)",
+                        "dynamic inertia at N_b Omega), 'instantaneous' (at infinite frequency) or 'step' "
+                        "(within one transient step of hub.inertia_step: what an explicit coupling at that "
+                        "step needs on the fuselage)",
             getter=lambda: s["inertia_model"], setter=lambda v: s.__setitem__("inertia_model", str(v))))
+        self.register_variable(Real(
+            contract.ROTOR_INERTIA_STEP, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=0.0,
+            description="the communication step [s] of hub.inertia_model = 'step' (set it to the "
+                        "co-simulation step); 0: the rotor's own step 2 pi / (Omega solver.steps_per_rev)",
+            getter=lambda: float(s["inertia_step"]),
+            setter=lambda v: s.__setitem__("inertia_step", float(v))))
         for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_inertia_names()):
             i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
             self.register_variable(Real(
@@ -194,11 +204,19 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
                                  f"must be one of {', '.join(contract.ROTOR_INERTIA_MODELS)}, "
                                  f"got {s['inertia_model']!r}")
             kind, mdl = s["inertia_model"], self._model
-            s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
-                            effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
+            if kind == "step":
+                if not (np.isfinite(s["inertia_step"]) and s["inertia_step"] >= 0):
+                    raise InputError("rotor FMU", contract.ROTOR_INERTIA_STEP,
+                                     f"must be a finite step >= 0 s, got {s['inertia_step']!r}")
+                s["inertia"] = step_inertia(mdl, s["inertia_step"] or None)
+            else:
+                s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
+                                effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None
+            elif s["mode"] == "transient" and self._model.transient is None:
+                self._initial_transient_outputs()
         except InputError as exc:
             self._init_error = f"bad parameter {exc.key}: {exc.message}"
         except Exception as exc:
@@ -320,6 +338,22 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         s = self._s
         d, v, a = s["j_disp"], s["j_vel"], s["j_acc"]
         return HubMotion(d[:3].copy(), d[3:].copy(), v[:3].copy(), v[3:].copy(), a[:3].copy(), a[3:].copy())
+
+    def _initial_transient_outputs(self):
+        """Transient mode: the hub loads of the march's start state (t = 0, quasi-static
+        equilibrium with the junction input set before initialization) are the outputs from
+        initialization on, so a master that exchanges before the first doStep (Jacobi)
+        hands the fuselage the start load rather than zero. The march itself starts at the
+        first doStep, as before."""
+        s, m = self._s, self._model
+        hub = self._hub_now()
+        m.start_transient(0.0, hub=hub)
+        try:
+            out = m.transient_outputs(hub)
+        finally:
+            m.transient = None
+        if np.all(np.isfinite(out["loads"])):
+            s["hub"][:] = out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
 
     def _transient_step(self, t: float, h: float):
         s, m = self._s, self._model
