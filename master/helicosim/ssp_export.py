@@ -124,11 +124,16 @@ def rotor_inertia(rotor_path, params: dict) -> np.ndarray:
         rotor.close()
 
 
-def system_parameters(scenario, rotor_path) -> dict:
+def system_parameters(scenario, rotor_path, fuselage_path=None) -> dict:
     """The exported system's settings: parameter values per component, step, stop time,
-    M_rr and the inertia placement."""
+    M_rr and the inertia placement. The fuselage gets the scenario's transient options
+    (transient.rho_inf: the numerical damping the stability limit needs,
+    docs/interface-inertia.md) where its FMU has them."""
+    from fmpy import read_model_description
+
     from . import interface_inertia
     from .scenario import rotor_parameters
+    from .transient_coupling import fuselage_transient_parameters
     where = placement(scenario)
     omega = scenario["rotor.omega"]
     spr = scenario["transient.steps_per_rev"]
@@ -137,6 +142,9 @@ def system_parameters(scenario, rotor_path) -> dict:
     inertia = rotor_inertia(rotor_path, rotor)
     fuselage = {"mode": "transient", "omega": omega, "harmonics": scenario["solver.harmonics"],
                 **interface_inertia.fuselage_parameters(inertia)}
+    if fuselage_path is not None:
+        have = {v.name for v in read_model_description(str(fuselage_path), validate=False).modelVariables}
+        fuselage.update({k: v for k, v in fuselage_transient_parameters(scenario).items() if k in have})
     step = 2.0 * np.pi / omega / spr
     return {"rotor": rotor, "fuselage": fuselage, "step": step, "stop": revs * spr * step,
             "steps": revs * spr, "inertia": inertia, "placement": where}
@@ -212,7 +220,7 @@ def export(scenario, outdir, overrides=(), fmu_dir=None, rotor_fmu=None) -> Path
         raise InputError("-o", None, f"{outdir} exists and is not a folder")
     rotor_path, fuselage_path = obtain_fmus(scenario, fmu_dir or DEFAULT_FMU_DIR, rotor_fmu)
     _check_fuselage(scenario, fuselage_path)
-    settings = system_parameters(scenario, rotor_path)
+    settings = system_parameters(scenario, rotor_path, fuselage_path)
     settings["rotor_typed"] = _typed(rotor_path, settings["rotor"])
     settings["fuselage_typed"] = _typed(fuselage_path, settings["fuselage"])
     desc = (f"helicosim: {scenario.path.name}, transient, {scenario['transient.revolutions']} revolutions "

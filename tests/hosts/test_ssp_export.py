@@ -84,7 +84,8 @@ def _assert_matches(got, case, rel=1e-9):
     assert abs(mean - p_mean) <= 0.01 * abs(p_mean), (mean, p_mean)
     assert abs(a3 - p_a3) <= 0.005 * abs(p_mean), (a3, p_a3)
     m_mean, m_a3 = case["march"]
-    assert mean == pytest.approx(m_mean, rel=rel) and a3 == pytest.approx(m_a3, rel=rel)
+    # the 3/rev amplitude is a tiny difference in hover (~0.1 N of 24 kN): to `rel` of the mean
+    assert mean == pytest.approx(m_mean, rel=rel) and a3 == pytest.approx(m_a3, abs=rel * abs(m_mean))
 
 
 def test_export_holds_the_system(shaft):

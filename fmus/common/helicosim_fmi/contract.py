@@ -219,9 +219,16 @@ def _inertia_unit(a: str, b: str) -> str:
     return ("kg", "kg m", "kg m^2")[rot]
 
 
+# contract parameters whose slaves write their own description: only the unit lives here
+_UNIT_ONLY = {ROTOR_INERTIA_STEP: "s", FUSELAGE_TRANSIENT_RHO_INF: ""}
+
+
 def describe(name: str) -> tuple[str, str] | None:
     """(description, unit) of a contract variable name (unit in the schema's notation,
-    "" dimensionless), or None if `name` is not one of the contract's."""
+    "" dimensionless), or None if `name` is not one of the contract's. An empty
+    description keeps the one the slave registered."""
+    if name in _UNIT_ONLY:
+        return "", _UNIT_ONLY[name]
     if name in ROTOR_OUTPUT_MEANING:
         return ROTOR_OUTPUT_MEANING[name]
     if name in FUSELAGE_PARAMETERS:
