@@ -14,10 +14,9 @@ import sys
 import traceback
 from pathlib import Path
 
-import numpy as np
-
-from . import display
-from .errors import FmuError, InputError
+# numpy, rich (display), fmpy, mcap, matplotlib and dask are imported inside the commands
+# that use them, so `cosim --help` and `cosim run --help` start in a few tens of ms
+# (docs/performance.md#start-up); helicosim.errors pulls in numpy through helicosim_fmi.
 
 EXIT_OK, EXIT_FAILURE, EXIT_INPUT, EXIT_NOT_CONVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 EXIT_TERMINATED = 128 + signal.SIGTERM
@@ -70,6 +69,7 @@ class _Interrupt:
 # --------------------------------------------------------------------------- run
 
 def _show_progress(event: str, data: dict) -> None:
+    from . import display
     if event == "transient-start":
         display.console.print(f"transient coupling: {data['revolutions']} revolutions, "
                               f"{data['steps_per_rev']} steps/rev, {data['order']}, "
@@ -92,7 +92,9 @@ def _show_progress(event: str, data: dict) -> None:
 
 def cmd_run(args) -> int:
     """`cosim run`: helicosim.run with a progress display; the result becomes an exit code."""
+    from . import display
     from .api import run
+    from .errors import FmuError, InputError
 
     with _Interrupt() as interrupt:
         try:
@@ -147,6 +149,7 @@ def cmd_run(args) -> int:
 
 def cmd_build(args) -> int:
     from . import build as builder
+    from .errors import InputError
     outdir = Path(args.output)
     airframes = [Path(a) for a in args.airframes]
     if not airframes:
@@ -176,6 +179,9 @@ def is_airframe_file(tree: dict) -> bool:
 
 
 def _omegas(args, scenario) -> list[float]:
+    import numpy as np
+
+    from .errors import InputError
     out: list[float] = []
     for group in args.omega or []:
         out.extend(group)
@@ -201,6 +207,7 @@ def _exit_of(ret) -> int:
 
 
 def cmd_modes(args) -> int:
+    from .errors import InputError
     from .scenario import load_scenario, read_toml, rotor_parameters
     path = Path(args.path)
     _, tree = read_toml(path)
@@ -226,6 +233,7 @@ def cmd_modes(args) -> int:
 # --------------------------------------------------------------------------- check
 
 def cmd_check(args) -> int:
+    from .errors import InputError
     path = Path(args.fmu)
     if not path.is_file():
         raise InputError(path, None, "file not found")
@@ -254,6 +262,8 @@ def cmd_sweep(args) -> int:
     point converged, 3 when any failed, 130 when interrupted (Ctrl-C), 143 on SIGTERM."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from . import display
+    from .errors import InputError
     from .sweep import load_sweep, run_sweep
 
     if args.workers is not None and args.workers < 1:
@@ -407,6 +417,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: usage errors are bad input
         return EXIT_INPUT if exc.code not in (0, None) else EXIT_OK
+    from . import display
+    from .errors import FmuError, InputError
     try:
         return args.func(args)
     except InputError as exc:
