@@ -222,14 +222,18 @@ def _repack(built: Path, name: str, wrapper: Path | None, env: dict) -> None:
 
 
 def model_identifier(fmu: Path) -> str | None:
-    """The modelIdentifier of an FMU on disk, or None if it is not a readable FMU."""
+    """The modelIdentifier of an FMU on disk, or None if it is not a readable FMU.
+    Parses only up to the CoSimulation element, which FMI 2.0 puts before the variables:
+    the whole 0.9 MB modelDescription of the rotor took about 60 ms at every reuse check,
+    this takes under 1 ms (docs/performance.md#start-up)."""
     try:
-        with zipfile.ZipFile(fmu) as z:
-            root = ElementTree.fromstring(z.read("modelDescription.xml"))
+        with zipfile.ZipFile(fmu) as z, z.open("modelDescription.xml") as f:
+            for _event, element in ElementTree.iterparse(f, events=("start",)):
+                if element.tag == "CoSimulation":
+                    return element.get("modelIdentifier")
     except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
         return None
-    cs = root.find("CoSimulation")
-    return None if cs is None else cs.get("modelIdentifier")
+    return None
 
 
 def _build(kind: _FmuKind, dest: Path, airframe: Path | None, precheck=None) -> Path:

@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 from .hinge_chain import RootGeometry
 from .inertia import inertial_density, inertial_forces, inertial_mass_density
@@ -292,6 +291,7 @@ class BladeStructure:
 
         coriolis=False drops the gyroscopic matrix, damping=False the root dampers (then the
         modes are real when the stiffness is symmetric)."""
+        import scipy.linalg    # here, not at the top: the scenario loader imports this module (start-up)
         st = self.steady_state(Omega, pitch_control)
         frame = FrameMotion.steady(Omega)
         z = np.zeros(self.ndof)
