@@ -28,7 +28,7 @@ solves one untimed rotor solve (4 elements) warms up the lazy imports and caches
 
     python bench/bench_growth.py [--part rotor|fuselage|both] [--elements 4 8 16 32]
         [--threads 1] [--flights hover forward] [--frames 3 6 12 25 50 75 100 124] [--repeat 3]
-        [--png-dir docs/img] [--out bench/results/growth.json]
+        [--png-dir docs/img] [--out bench/results/growth.json] [--replot]
 """
 from __future__ import annotations
 
@@ -248,6 +248,7 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, nargs="+", default=[3, 6, 12, 25, 50, 75, 100, 124])
     ap.add_argument("--repeat", type=int, default=3, help="fuselage: runs per size (median)")
     ap.add_argument("--threads", default="1", help="BLAS/OpenMP threads (0: library default)")
+    ap.add_argument("--replot", action="store_true", help="only redraw the PNGs from --out")
     ap.add_argument("--png-dir", default=str(REPO / "docs" / "img"))
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "growth.json"))
     a = ap.parse_args(argv)
@@ -257,6 +258,13 @@ def main(argv=None):
     out_path = Path(a.out)
     result = json.loads(out_path.read_text()) if out_path.is_file() else {}
     png = Path(a.png_dir)
+    if a.replot:                       # redraw the PNGs from the JSON, measure nothing
+        if "rotor" in result:
+            plot_elements(result["rotor"], png / "growth-elements.png")
+        if "fuselage" in result:
+            plot_airframe(result["fuselage"], png / "growth-airframe.png")
+        print(f"redrew the PNGs in {png} from {out_path}")
+        return
     if a.part in ("rotor", "both"):
         result["rotor"] = rotor_growth(a.flights, a.elements)
         plot_elements(result["rotor"], png / "growth-elements.png")

@@ -22,7 +22,12 @@ same run as two baselines, so the ratios are meaningful on a shared machine:
   duration of that first call (the rotor slave imports numpy, scipy and the rotor package in
   the same interpreter) and is reported beside it, not in it.
 
-    python bench/bench_startup.py [--repeat N] [SCENARIO ...]   (default scenarios/hover.toml)
+--baseline-tree DIR: the same cosim cases also for another checkout of the repository (e.g.
+`git worktree add DIR <commit>`, or `git archive <commit> | tar -x -C DIR`), interleaved
+process by process with this tree's, so that a before/after comparison sees the same load.
+
+    python bench/bench_startup.py [--repeat N] [--baseline-tree DIR] [SCENARIO ...]
+        (default scenarios/hover.toml)
 """
 from __future__ import annotations
 
@@ -78,10 +83,12 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def env() -> dict:
+def env(tree: Path = REPO) -> dict:
+    """The environment of a cosim process of `tree`: its own packages first on the path."""
     e = dict(os.environ)
-    e["PYTHONPATH"] = os.pathsep.join([str(REPO / "master")] +
-                                      [p for p in e.get("PYTHONPATH", "").split(os.pathsep) if p])
+    own = [str(tree / d) for d in ("master", "fmus/rotor", "fmus/fuselage", "fmus/common")]
+    e["PYTHONPATH"] = os.pathsep.join(own + [p for p in e.get("PYTHONPATH", "").split(os.pathsep)
+                                             if p and p not in own])
     return e
 
 
@@ -110,45 +117,60 @@ def first_call(scenario: Path, sets: list[str], environ: dict, work: Path) -> tu
     return t["enter"] - t0, t["exit"] - t["enter"]
 
 
+def cosim_cases(label: str, environ: dict, work: Path, scenarios, sets):
+    py = sys.executable
+    cases = [(f"cosim --help{label}", lambda: wall([py, "-m", "helicosim.cli", "--help"], environ, work)),
+             (f"cosim run --help{label}",
+              lambda: wall([py, "-m", "helicosim.cli", "run", "--help"], environ, work))]
+    for s in scenarios:
+        cases.append((f"cosim run {s.name}{label}: to the first FMU call",
+                      lambda s=s: first_call(s, sets, environ, work)))
+    return cases
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenarios", nargs="*", type=Path, default=[REPO / "scenarios" / "hover.toml"])
     ap.add_argument("--repeat", type=int, default=11, help="processes per figure (median shown)")
     ap.add_argument("--set", action="append", default=[], help="passed to cosim run")
+    ap.add_argument("--baseline-tree", type=Path, help="another checkout, measured interleaved")
     a = ap.parse_args(argv)
-    e = env()
     py = sys.executable
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, load average "
           + " ".join(f"{x:.2f}" for x in os.getloadavg()) + f", median of {a.repeat} processes")
+    trees = [("", REPO)] + ([(" [baseline]", a.baseline_tree.resolve())] if a.baseline_tree else [])
     with tempfile.TemporaryDirectory(prefix="helicosim-startup-") as tmp:
-        work = Path(tmp)
         scenarios = [s.resolve() for s in a.scenarios]
-        # build once (not timed): the runs below reuse the FMUs
-        subprocess.run([py, "-m", "helicosim.cli", "build", "-o", str(work / "fmus")], env=e, cwd=work,
-                       check=True, stdout=subprocess.DEVNULL)
-        cases = [("python -c pass", lambda: wall([py, "-c", "pass"], e, work)),
-                 ('python -c "import numpy"', lambda: wall([py, "-c", "import numpy"], e, work)),
-                 ("cosim --help", lambda: wall([py, "-m", "helicosim.cli", "--help"], e, work)),
-                 ("cosim run --help", lambda: wall([py, "-m", "helicosim.cli", "run", "--help"], e, work))]
+        e = env()
+        cases = [("python -c pass", lambda: wall([py, "-c", "pass"], e, Path(tmp))),
+                 ('python -c "import numpy"', lambda: wall([py, "-c", "import numpy"], e, Path(tmp)))]
+        for label, tree in trees:
+            work = Path(tmp) / (label.strip(" []") or "this")
+            work.mkdir()
+            te = env(tree)
+            # build once (not timed): the runs below reuse the FMUs
+            subprocess.run([py, "-m", "helicosim.cli", "build", "-o", str(work / "fmus")], env=te,
+                           cwd=work, check=True, stdout=subprocess.DEVNULL)
+            cases += cosim_cases(label, te, work, [tree / "scenarios" / s.name
+                                                   if (tree / "scenarios" / s.name).is_file() else s
+                                                   for s in scenarios], a.set)
         times: dict[str, list] = {name: [] for name, _ in cases}
-        firsts: dict[str, list] = {s.name: [] for s in scenarios}
         for _ in range(a.repeat):          # interleaved, so a load change hits every case alike
             for name, fn in cases:
                 times[name].append(fn())
-            for s in scenarios:
-                firsts[s.name].append(first_call(s, a.set, e, work))
     base = statistics.median(times["python -c pass"])
-    print(f"{'case':44s} {'median [s]':>10s} {'min [s]':>8s} {'- python [s]':>12s}")
+    print(f"{'case':58s} {'median [s]':>10s} {'min [s]':>8s} {'- python [s]':>12s}")
     for name, ts in times.items():
+        if isinstance(ts[0], tuple):       # (to the first call, the instantiate itself)
+            enter, inst = [t[0] for t in ts], [t[1] for t in ts]
+            m = statistics.median(enter)
+            print(f"{name:58s} {m:10.3f} {min(enter):8.3f} {m - base:12.3f}")
+            print(f"{'  (the rotor instantiate itself)':58s} {statistics.median(inst):10.3f} "
+                  f"{min(inst):8.3f}")
+            continue
         m = statistics.median(ts)
-        print(f"{name:44s} {m:10.3f} {min(ts):8.3f} {m - base:12.3f}")
-    for s, rows in firsts.items():
-        enter = [r[0] for r in rows]
-        inst = [r[1] for r in rows]
-        m = statistics.median(enter)
-        print(f"{'cosim run ' + s + ': to the first FMU call':44s} {m:10.3f} {min(enter):8.3f} "
-              f"{m - base:12.3f}")
-        print(f"{'  (the rotor instantiate itself)':44s} {statistics.median(inst):10.3f} {min(inst):8.3f}")
+        print(f"{name:58s} {m:10.3f} {min(ts):8.3f} {m - base:12.3f}")
+    print("load average at end " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 
 if __name__ == "__main__":
