@@ -14,7 +14,8 @@ same run as two baselines, so the ratios are meaningful on a shared machine:
   first FMI call of a run. The child process installs an import hook that wraps
   `fmpy.fmi2.FMU2Slave.instantiate` when fmpy.fmi2 is first imported (so the order and the
   set of the run's own imports are unchanged), records CLOCK_MONOTONIC (system-wide, so
-  comparable across processes) on entry and on return, and leaves through os._exit. What the
+  comparable across processes) on entry and on return, and leaves through os._exit (the hook
+  itself imports importlib.abc, which the run imports anyway through importlib.metadata). What the
   figure contains: interpreter start, the master's imports, loading and validating the
   scenario, opening the MCAP log, the FMU reuse check (content hash of the sources), the
   fuselage FMU's contract check (coupled runs), the recorded versions and FMU hashes, reading
