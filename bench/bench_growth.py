@@ -27,7 +27,7 @@ jobs on a shared machine; `--threads 0` leaves the library default). Before the 
 solves one untimed rotor solve (4 elements) warms up the lazy imports and caches.
 
     python bench/bench_growth.py [--part rotor|fuselage|both] [--elements 4 8 16 32]
-        [--threads 1] [--flights hover forward] [--frames 3 6 12 25 50 75 100 124] [--repeat 3]
+        [--threads 1] [--direct-limit N] [--flights hover forward] [--frames 3 6 12 25 50 75 100 124] [--repeat 3]
         [--png-dir docs/img] [--out bench/results/growth.json] [--replot]
 """
 from __future__ import annotations
@@ -95,7 +95,11 @@ def scenario_params(name: str) -> dict:
             if v is not None}
 
 
-def rotor_growth(flights, elements) -> dict:
+def rotor_growth(flights, elements, direct_limit=None) -> dict:
+    if direct_limit is not None:       # the dense-LU limit of the blade system (n_t ndof)
+        from helicosim_rotor import linear_solvers
+        linear_solvers.DIRECT_LIMIT = direct_limit
+        print(f"linear_solvers.DIRECT_LIMIT set to {direct_limit}")
     out = {}
     warm = dict(scenario_params(flights[0]), **{"rotor.blade.elements": 4})
     RotorModel(warm).solve_periodic()          # untimed: lazy imports, caches
@@ -144,12 +148,17 @@ def fuselage_case(path: Path, repeat: int) -> dict:
     # "auto" choice (modal.DENSE_LIMIT) decides which one the assembly pays for
     damping = model.airframe.damping
     if getattr(damping, "model", None) == "modal":
+        freqs = {}
         for method in ("dense", "sparse"):
             try:
-                _, out[f"eig_{method}"], _ = timed(lambda: modal_analysis(model, n_modes=damping.modes,
-                                                                           method=method))
+                res, out[f"eig_{method}"], _ = timed(lambda: modal_analysis(model, n_modes=damping.modes,
+                                                                             method=method))
+                freqs[method] = np.asarray(res.frequencies)[~np.asarray(res.rigid)][:damping.modes]
             except Exception:          # e.g. sparse asked for nearly all modes of a tiny model
                 out[f"eig_{method}"] = None
+        if len(freqs) == 2 and len(freqs["dense"]) == len(freqs["sparse"]):
+            # the two methods' elastic frequencies, relative (what the modal damping uses)
+            out["eig_agreement"] = float(np.max(np.abs(freqs["sparse"] - freqs["dense"]) / freqs["dense"]))
     return out
 
 
@@ -157,7 +166,7 @@ def fuselage_growth(frames, repeat) -> dict:
     print(f"\n(b) fuselage model against the airframe DOFs ({HARMONICS} harmonics, median of {repeat})")
     print(f"{'airframe':>18s} {'nodes':>6s} {'DOFs':>6s} {'assemble [s]':>12s} {'periodic set-up [s]':>19s} "
           f"{'solve [ms]':>10s} {'total [s]':>9s} {'total CPU [s]':>13s} {'eig dense [s]':>13s} "
-          f"{'eig sparse [s]':>14s}")
+          f"{'eig sparse [s]':>14s} {'sparse vs dense':>15s}")
     rows = []
     with tempfile.TemporaryDirectory(prefix="helicosim-growth-") as tmp:
         cases = [("shaft-only", REPO / "fmus" / "fuselage" / "airframes" / "shaft-only.toml")]
@@ -172,7 +181,8 @@ def fuselage_growth(frames, repeat) -> dict:
             print(f"{name:>18s} {r['nodes']:6d} {r['dofs']:6d} {r['assemble']:12.4f} {r['setup']:19.4f} "
                   f"{r['solve'] * 1e3:10.3f} {r['total']:9.3f} {r['total_cpu']:13.3f} "
                   + " ".join(f"{'-' if r.get(k) is None else format(r[k], '.3f'):>{w}s}"
-                             for k, w in (("eig_dense", 13), ("eig_sparse", 14))))
+                             for k, w in (("eig_dense", 13), ("eig_sparse", 14)))
+                  + (f" {r['eig_agreement']:15.1e}" if r.get("eig_agreement") is not None else ""))
     d = [r["dofs"] for r in rows]
     fit = {k: exponents(d, [r[k] for r in rows]) for k in ("assemble", "setup", "solve", "total", "total_cpu")}
     for k, (a, u) in fit.items():
@@ -248,6 +258,8 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, nargs="+", default=[3, 6, 12, 25, 50, 75, 100, 124])
     ap.add_argument("--repeat", type=int, default=3, help="fuselage: runs per size (median)")
     ap.add_argument("--threads", default="1", help="BLAS/OpenMP threads (0: library default)")
+    ap.add_argument("--direct-limit", type=int, help="rotor: linear_solvers.DIRECT_LIMIT for this "
+                    "run (blade systems up to this many unknowns take the dense LU; default 1500)")
     ap.add_argument("--replot", action="store_true", help="only redraw the PNGs from --out")
     ap.add_argument("--png-dir", default=str(REPO / "docs" / "img"))
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "growth.json"))
@@ -266,7 +278,7 @@ def main(argv=None):
         print(f"redrew the PNGs in {png} from {out_path}")
         return
     if a.part in ("rotor", "both"):
-        result["rotor"] = rotor_growth(a.flights, a.elements)
+        result["rotor"] = rotor_growth(a.flights, a.elements, a.direct_limit)
         plot_elements(result["rotor"], png / "growth-elements.png")
     if a.part in ("fuselage", "both"):
         result["fuselage"] = fuselage_growth(a.frames, a.repeat)
