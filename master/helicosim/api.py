@@ -214,7 +214,11 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         if split:
             params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
         qn = scenario["coupling.acceleration"] == "receptance-qn" and fuselage_path is not None
-        qn_model = scenario["coupling.rotor_inertia"] if qn and not split else "none"
+        qn_fmu_jacobian = (qn and scenario["coupling.rotor_jacobian"] == "fmu"
+                           and rotor_fmu_.provides_directional_derivative)
+        # the inertia prior only matters without the rotor's own derivative (and costs a
+        # linearization of the blade at initialization for the dynamic inertias)
+        qn_model = scenario["coupling.rotor_inertia"] if qn and not split and not qn_fmu_jacobian else "none"
         if qn_model != "none" and not rotor_fmu_.has(contract.rotor_inertia_names()[0]):
             qn_model = "none"           # a rotor FMU without rotor.inertia.*: a zero prior
         if qn_model != "none" and qn_model != "rigid-body":
@@ -258,7 +262,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
                 else None)
         if qn:
             acceleration = _receptance_qn(rotor, fuselage, qn_model, omega, n, mask, log,
-                                          scenario["coupling.rotor_jacobian"] == "fmu")
+                                          qn_fmu_jacobian)
         elif fuselage is None:       # rigid hub: no partition iteration to accelerate
             acceleration = make_acceleration("none", scenario["coupling.relaxation"])
         else:

@@ -49,6 +49,8 @@ CHORD_RATE = 0.3
 # the iteration is declared diverged when the scaled residual exceeds DIVERGED times its
 # starting value (the shipped scenarios stay below 10 times)
 DIVERGED = 1e8
+# the tightest relative tolerance asked of a linear solve (see solve_periodic)
+LINEAR_RTOL_FLOOR = 1e-8
 
 
 @dataclass
@@ -278,8 +280,12 @@ def solve_periodic(problem: PeriodicProblem, q0: np.ndarray, lambda0: float, *,
                            it, steps, residuals, njev, lin)
         # inexact Newton: a linear tolerance proportional to the residual keeps the
         # convergence quadratic (Dembo, Eisenstat & Steihaug 1982) without solving the
-        # early, far-from-converged corrections to round-off
-        rtol = float(np.clip(1e-2 * res, 1e-10, 1e-4))
+        # early, far-from-converged corrections to round-off; floored at LINEAR_RTOL_FLOOR:
+        # near convergence a correction needs only that relative accuracy (it cuts the
+        # residual by that factor at least), and asking more of a Krylov solve at the
+        # operator's round-off floor sent it down the chain to a fresh dense LU (measured:
+        # 1.9 s for the last, 1e-9-sized correction of a coupled hover run)
+        rtol = float(np.clip(1e-2 * res, LINEAR_RTOL_FLOOR, 1e-4))
         try:
             if lin is None or (stale and not chord):
                 lin = Linearization(problem, q, lam, linear_solver, rtol)
