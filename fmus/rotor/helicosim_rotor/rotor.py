@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import blade_symmetry, solver_state
+from . import blade_symmetry, continuation, solver_state
 from .aero.quasi_steady import Airfoil
 from .blade.base import BladeEnvironment, Controls, RotorContext
 from .blade.rigid import RigidBlade
@@ -76,6 +76,11 @@ class PeriodicSolution:
     linear_path: tuple = ()
     linear_log: list = field(default_factory=list)   # (stage, relative residual, accepted) per blade solve
     debug: str = ""          # traceback of a solver failure, for a debug log (message is one line)
+    # the nonlinear path (continuation.py): "newton" (converged, or failed, by itself) or
+    # "continuation mu 0.20>0.40" (the advance ratios solved in turn); `stages` holds
+    # (mu, success, nit, njev) of every Newton solve taken, the first failed one included
+    globalization: str = "newton"
+    stages: list = field(default_factory=list)
 
     def hub_load(self, name: str) -> np.ndarray:
         """Coefficients (2N+1,) of one hub load, name in contract.HUB_LOADS."""
@@ -195,7 +200,17 @@ class RotorModel:
 
         When the junction motion carries only blade-passage harmonics (what the master's
         default filter exchanges), only blade 1 is solved and the others are its shifts
-        (blade_symmetry.py); otherwise all blades are solved together."""
+        (blade_symmetry.py); otherwise all blades are solved together. When the Newton
+        iteration fails (diverges or does not converge) in forward flight, the solve is
+        repeated by continuation in the advance ratio (continuation.py); a solve that
+        converges by itself is not touched."""
+        sol = self._solve_periodic(junction)
+        if continuation.applies(self, sol):
+            sol = continuation.in_advance_ratio(self, junction, sol)
+        return sol
+
+    def _solve_periodic(self, junction: np.ndarray | None = None) -> PeriodicSolution:
+        """One periodic Newton solve at the model's current flight condition."""
         nt, nb, n = self.nt, self.nb, self.blade.ndof
         psi = fourier.grid(nt)
         t = psi / self.omega

@@ -16,13 +16,26 @@ TOLERANCE = 1e-12       # on max |dq| relative to 1 + max |q|
 
 
 def quasi_static_equilibrium(blade, env, blades: int) -> np.ndarray:
-    """q (blades, ndof) with blade.residual(q, 0, 0, env) = 0; zeros if Newton diverges
-    (then the march starts undeformed)."""
+    """q (blades, ndof) with blade.residual(q, 0, 0, env) = 0. Newton from the undeformed
+    blade; when that does not converge (a blade clamped at the axis: linearized about the
+    unstretched blade, it lacks the centrifugal stiffening, and the first step throws the
+    tip metres away), again from the blade's own initial guess (the elastic blade: its
+    steady stretched state in vacuum); zeros if both fail (the march starts undeformed)."""
     n = blade.ndof
     z = np.zeros((blades, n))
-    q = z.copy()
     if not n:
-        return q
+        return z.copy()
+    q, converged = _newton(blade, env, z.copy(), z)
+    if not converged:
+        start = np.broadcast_to(blade.initial_guess(env), (blades, n)).astype(float)
+        q, converged = _newton(blade, env, start, z)
+    if not np.all(np.isfinite(q)):
+        q = z.copy()
+    return q
+
+
+def _newton(blade, env, q, z):
+    n = blade.ndof
     for _ in range(MAX_ITERATIONS):
         R, _ = blade.residual(q, z, z, env)
         if hasattr(blade, "jacobians"):
@@ -32,7 +45,5 @@ def quasi_static_equilibrium(blade, env, blades: int) -> np.ndarray:
         dq = -np.linalg.solve(K, R[..., None])[..., 0]
         q = q + dq
         if np.max(np.abs(dq)) <= TOLERANCE * (1.0 + np.max(np.abs(q))):
-            break
-    if not np.all(np.isfinite(q)):
-        q = z.copy()
-    return q
+            return q, True
+    return q, False
