@@ -2,7 +2,9 @@
 
 Isolated rotor, rigid hub: one cold periodic solve (RotorModel.solve_periodic(), what a
 `configuration = "rigid-hub"` run does) per case, timed, with the linear-solver path it took
-(linear_solvers.py: the stages that delivered Newton corrections, in the order of first use).
+(linear_solvers.py: the stages that delivered Newton corrections, in the order of first use),
+and the nonlinear path (continuation.py: "newton", or "continuation mu 0.2>0.4" when Newton
+failed by itself from the cold start; the Newton and linearization counts then sum all stages).
 Cases: the hingeless rotor of scenarios/hingeless-forward.toml (clamped at the axis, first
 flap 1.12/rev, stiff lag) at mu = 0.3, theta0 = 8 deg, 8 and 16 elements, 64 steps/rev, and
 corners of the envelope (mu 0 and 0.4, theta0 12 deg with cyclic, 4 and 32 elements, 18
@@ -105,8 +107,12 @@ def main() -> None:
             if ok:
                 counts[stage] = counts.get(stage, 0) + 1
         path = " > ".join(f"{s} ({counts.get(s, 0)})" for s in sol.linear_path)
-        print(f"{label:34s} {el or '-':>3} {m.nt:5d} {m.nt * m.blade.ndof:8d} {wall:7.2f} {cpu:7.2f} {sol.nit:6d} "
-              f"{sol.njev:4d} {'yes' if sol.success else 'NO':>3s}  {path}"
+        # Newton iterations and linearizations over every stage taken (continuation.py: the
+        # failed first attempt included); the nonlinear path first
+        nit = sum(st[2] for st in sol.stages) if sol.stages else sol.nit
+        njev = sum(st[3] for st in sol.stages) if sol.stages else sol.njev
+        print(f"{label:34s} {el or '-':>3} {m.nt:5d} {m.nt * m.blade.ndof:8d} {wall:7.2f} {cpu:7.2f} {nit:6d} "
+              f"{njev:4d} {'yes' if sol.success else 'NO':>3s}  {sol.globalization}; {path}"
               + ("" if sol.success else f"  [{sol.message}]"), flush=True)
 
 
