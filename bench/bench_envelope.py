@@ -76,6 +76,11 @@ def parameters(scenario: str, overrides: dict) -> dict:
     return p
 
 
+def stages(rows) -> str:
+    """The continuation's Newton solves: mu, iterations/linearizations, converged or not."""
+    return ", ".join(f"mu {m:.3g} {its}/{lin} {'ok' if ok else 'failed'}" for m, ok, its, lin in rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="skip the 16- and 32-element and 128-step cases")
@@ -113,6 +118,7 @@ def main() -> None:
         njev = sum(st[3] for st in sol.stages) if sol.stages else sol.njev
         print(f"{label:34s} {el or '-':>3} {m.nt:5d} {m.nt * m.blade.ndof:8d} {wall:7.2f} {cpu:7.2f} {nit:6d} "
               f"{njev:4d} {'yes' if sol.success else 'NO':>3s}  {sol.globalization}; {path}"
+              + (f"  [stages: {stages(sol.stages)}]" if sol.stages else "")
               + ("" if sol.success else f"  [{sol.message}]"), flush=True)
 
 
