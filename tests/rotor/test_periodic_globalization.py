@@ -95,7 +95,8 @@ def test_failure_after_continuation_is_one_line_and_keeps_the_warm_start():
     assert not sol.success
     assert "\n" not in sol.message and "Traceback" not in sol.message
     assert sol.message.startswith("periodic Newton iteration did not converge in 2 iterations")
-    assert "continuation in the advance ratio" in sol.message and "scaled residual" in sol.message
+    assert "continuation in the advance ratio (mu 0.2 failed, 0.1 failed" in sol.message
+    assert sol.message.count("scaled residual") == 2
     assert sol.globalization.endswith("failed")
     assert m._warm is None and m.p["flight.speed"] == SMALL_MU04["flight.speed"]
     assert m.mu == pytest.approx(0.4, rel=1e-12)

@@ -76,9 +76,9 @@ def in_advance_ratio(model, junction, failed):
         sol.stages = stages
         return sol
     model._warm, model._linearization = warm, linearization
-    failed.message = (f"{failed.message}; continuation in the advance ratio "
-                      f"({'mu ' + path + ' converged, ' if solved else ''}mu {stages[-1][0]:.3g} "
-                      f"failed: {sol.message})")
+    tried = ", ".join(f"{m:.3g} {'ok' if ok else 'failed'}" for m, ok, _, _ in stages[1:])
+    failed.message = (f"{failed.message}; continuation in the advance ratio (mu {tried}; "
+                      f"at mu {stages[-1][0]:.3g}: {sol.message})")
     failed.stages = stages
     failed.globalization = f"continuation mu {path + '>' if solved else ''}{stages[-1][0]:.3g} failed"
     return failed

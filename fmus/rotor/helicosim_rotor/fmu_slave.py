@@ -219,6 +219,8 @@ class RotorSlave(slave_state.GuardedStep, slave_state.SnapshotState, Fmi2Slave):
         s["newton_iterations"] = sol.nit
         s["converged"] = bool(sol.success)
         s["scalars"]["residual"] = float(sol.step_history[-1]) if sol.step_history else 0.0
+        if sol.globalization != "newton":     # continuation.py engaged: say so in the log
+            self.log(f"periodic rotor response: {sol.globalization} (Newton solves: {sol.stages})", category="logAll")
         if not sol.success:
             if sol.debug:   # the traceback goes to the debug log, the message stays one line
                 self.log(f"periodic rotor response, traceback: {sol.debug}", category="logAll")
