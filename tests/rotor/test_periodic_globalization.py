@@ -102,6 +102,48 @@ def test_failure_after_continuation_is_one_line_and_keeps_the_warm_start():
     assert m.mu == pytest.approx(0.4, rel=1e-12)
 
 
+def test_soft_inplane_mu04_high_collective_converges_and_agrees_across_grids():
+    # Another corner: the soft in-plane articulated blade of scenarios/forward.toml, 2 elements,
+    # mu = 0.4, theta0 = 12 deg, theta1c = 0.02, theta1s = -0.06. Newton diverges by itself at
+    # mu 0.4 and at 0.2 (scaled residual 1e12-1e15 at iteration 4); the continuation goes
+    # mu 0.1 > 0.3 > 0.4. Checked: 24 against 36 steps/rev. Measured against a 72-step
+    # reference, the 24-step answer is off by 2.6e-4 (root flap), 1.1e-3 (root lag), 1.0e-3 (tip
+    # flap), 1.9e-3 (tip lag), 6.6e-3 (tip twist) of the peak-to-peak, the hub loads by 4.1e-4 of
+    # the thrust; the 36-step one by about half that. Bounds: 2.5 times the 24-step error.
+    p = {k: v for k, v in rotor_parameters(load_scenario(REPO / "scenarios" / "forward.toml")).items()
+         if v is not None}
+    p.update({"rotor.blade.elements": 2, "solver.steps_per_rev": 24, "flight.speed": 0.4 * OMEGA_R,
+              "flight.shaft_tilt": 0.0, "flight.theta0": np.radians(12.0), "flight.theta1c": 0.02,
+              "flight.theta1s": -0.06})
+    sol = RotorModel(p).solve_periodic()
+    assert sol.success, sol.message
+    assert sol.globalization.startswith("continuation mu ") and not sol.stages[0][1]
+    other = RotorModel(dict(p, **{"solver.steps_per_rev": 36})).solve_periodic()
+    assert other.success, other.message
+    psi = np.linspace(0.0, 2.0 * np.pi, 181)
+    for name, bound in zip(("flap", "lag") + OBSERVED, (7e-4, 3e-3, 2.5e-3, 5e-3, 1.7e-2)):
+        a, b = samples(sol, name, psi), samples(other, name, psi)
+        assert np.max(np.abs(a - b)) <= bound * np.ptp(b), name
+    assert np.max(np.abs(sol.hub_loads - other.hub_loads)) <= 1e-3 * other.thrust
+
+
+def test_quasi_static_start_of_a_blade_clamped_at_the_axis():
+    # transient_start.py: Newton from the undeformed hingeless blade lacks the centrifugal
+    # stiffening and ran away (tip flap 83 m at the first step, |q| ~ 1e18 after 50 iterations);
+    # retried from the stretched blade it must reach R(q, 0, 0) = 0 with a deflection of the
+    # size of the static coning under the t0 loads (the periodic mean tip flap is 0.53 m)
+    from helicosim_rotor.kinematics import HubMotion
+    from helicosim_rotor.transient_start import quasi_static_equilibrium
+    m = RotorModel(hingeless(**SMALL_MU04))
+    env = m.environment(np.asarray(0.0), HubMotion.still(), m._initial_lambda())
+    q = quasi_static_equilibrium(m.blade, env, m.nb)
+    z = np.zeros_like(q)
+    R, _ = m.blade.residual(q, z, z, env)
+    assert np.max(np.abs(R / m.blade.residual_scale)) < 1e-9
+    tip = m._observables(q, z, z, env)["tip_flap"]
+    assert np.all((0.05 < tip) & (tip < 1.5)), tip
+
+
 @pytest.mark.slow
 def test_mu04_answer_agrees_with_the_transient_march_to_periodicity():
     # The rotor's generalized-alpha march (96 steps/rev: with 24 it diverges in the second
