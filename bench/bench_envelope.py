@@ -77,8 +77,9 @@ def parameters(scenario: str, overrides: dict) -> dict:
 
 
 def stages(rows) -> str:
-    """The continuation's Newton solves: mu, iterations/linearizations, converged or not."""
-    return ", ".join(f"mu {m:.3g} {its}/{lin} {'ok' if ok else 'failed'}" for m, ok, its, lin in rows)
+    """The continuation's Newton solves: mu, iterations/linearizations, converged or not,
+    collocation instants."""
+    return ", ".join(f"mu {m:.3g} {its}/{lin} {'ok' if ok else 'failed'} ({nt})" for m, ok, its, lin, nt in rows)
 
 
 def main() -> None:

@@ -52,7 +52,7 @@ def test_mu04_hingeless_diverges_by_itself_and_converges_by_continuation(mu04):
     # the plain Newton solve (the first stage) failed, and the continuation took over
     assert sol.stages[0][:2] == (pytest.approx(0.4), False)
     assert sol.globalization.startswith("continuation mu ") and sol.globalization.endswith(">0.4")
-    assert all(ok for _, ok, _, _ in sol.stages[1:])
+    assert all(ok for _, ok, *_ in sol.stages[1:])
     # the answer is at the requested flight condition, which the model keeps
     assert m.mu == pytest.approx(0.4, rel=1e-12) and m.p["flight.speed"] == SMALL_MU04["flight.speed"]
     assert sol.mu == m.mu
@@ -106,7 +106,8 @@ def test_soft_inplane_mu04_high_collective_converges_and_agrees_across_grids():
     # Another corner: the soft in-plane articulated blade of scenarios/forward.toml, 2 elements,
     # mu = 0.4, theta0 = 12 deg, theta1c = 0.02, theta1s = -0.06. Newton diverges by itself at
     # mu 0.4 and at 0.2 (scaled residual 1e12-1e15 at iteration 4); the continuation goes
-    # mu 0.1 > 0.3 > 0.4. Checked: 24 against 36 steps/rev. Measured against a 72-step
+    # mu 0.1 > 0.3 > 0.4. Checked: 24 against 36 steps/rev (whose intermediate stages run on the
+    # coarse grid). Measured against a 72-step
     # reference, the 24-step answer is off by 2.6e-4 (root flap), 1.1e-3 (root lag), 1.0e-3 (tip
     # flap), 1.9e-3 (tip lag), 6.6e-3 (tip twist) of the peak-to-peak, the hub loads by 4.1e-4 of
     # the thrust; the 36-step one by about half that. Bounds: 2.5 times the 24-step error.
@@ -120,6 +121,10 @@ def test_soft_inplane_mu04_high_collective_converges_and_agrees_across_grids():
     assert sol.globalization.startswith("continuation mu ") and not sol.stages[0][1]
     other = RotorModel(dict(p, **{"solver.steps_per_rev": 36})).solve_periodic()
     assert other.success, other.message
+    # with 36 steps the intermediate stages ran on 18 instants, the last on 36 (24 steps: all
+    # on 24, since 12 would not resolve the 7 harmonics)
+    assert [st[4] for st in other.stages] == [36] + [18] * (len(other.stages) - 2) + [36]
+    assert {st[4] for st in sol.stages} == {24}
     psi = np.linspace(0.0, 2.0 * np.pi, 181)
     for name, bound in zip(("flap", "lag") + OBSERVED, (7e-4, 3e-3, 2.5e-3, 5e-3, 1.7e-2)):
         a, b = samples(sol, name, psi), samples(other, name, psi)

@@ -77,8 +77,8 @@ class PeriodicSolution:
     linear_log: list = field(default_factory=list)   # (stage, relative residual, accepted) per blade solve
     debug: str = ""          # traceback of a solver failure, for a debug log (message is one line)
     # the nonlinear path (continuation.py): "newton" (converged, or failed, by itself) or
-    # "continuation mu 0.20>0.40" (the advance ratios solved in turn); `stages` holds
-    # (mu, success, nit, njev) of every Newton solve taken, the first failed one included
+    # "continuation mu 0.2>0.4" (the advance ratios solved in turn); `stages` holds
+    # (mu, success, nit, njev, n_t) of every Newton solve taken, the first failed one included
     globalization: str = "newton"
     stages: list = field(default_factory=list)
 
