@@ -10,9 +10,10 @@ answer it converges at mu = 0.4 in 7-12 Newton iterations. So, when a solve fail
 repeated along the forward speed V -> s V, s = FIRST, then growing (s + 2 (s - s_last),
 capped at 1) after each converged stage and halving the step after each failed one, each
 stage starting from the last converged one (the model's warm start), down to a step of
-MIN_STEP; the intermediate stages on a grid of half the steps (COARSE). The last stage is the original flight condition, restored exactly (an unchanged
-value rebuilds a bitwise-identical model, RotorModel.set_controls), so the answer is that
-of Newton's method at the requested condition, from a better start.
+MIN_STEP; the intermediate stages on a grid of half the steps (COARSE). The last stage is
+the original flight condition on the original grid, restored exactly (an unchanged value
+rebuilds a bitwise-identical model, RotorModel.set_controls), so the answer is that of
+Newton's method at the requested condition, from a better start.
 
 A solve that converges by itself never comes here: its iterates, and the shipped scenarios'
 numbers, are those of plain Newton. Measured alternatives (docs/rotor.md): an Armijo

@@ -20,7 +20,8 @@ def quasi_static_equilibrium(blade, env, blades: int) -> np.ndarray:
     blade; when that does not converge (a blade clamped at the axis: linearized about the
     unstretched blade, it lacks the centrifugal stiffening, and the first step throws the
     tip metres away), again from the blade's own initial guess (the elastic blade: its
-    steady stretched state in vacuum); zeros if both fail (the march starts undeformed)."""
+    steady stretched state in vacuum); if that does not converge either, the first result
+    as before; zeros if it is not finite (then the march starts undeformed)."""
     n = blade.ndof
     z = np.zeros((blades, n))
     if not n:
@@ -28,7 +29,9 @@ def quasi_static_equilibrium(blade, env, blades: int) -> np.ndarray:
     q, converged = _newton(blade, env, z.copy(), z)
     if not converged:
         start = np.broadcast_to(blade.initial_guess(env), (blades, n)).astype(float)
-        q, converged = _newton(blade, env, start, z)
+        retry, converged = _newton(blade, env, start, z)
+        if converged:
+            q = retry
     if not np.all(np.isfinite(q)):
         q = z.copy()
     return q
