@@ -154,8 +154,9 @@ def test_mu04_answer_agrees_with_the_transient_march_to_periodicity():
     # The rotor's generalized-alpha march (96 steps/rev: with 24 it diverges in the second
     # revolution) from the quasi-static start, 16 revolutions, against the periodic answer on a
     # 36-step grid (by continuation). Both use the same inflow lambda_0: the periodic solution's,
-    # fixed in the march (the march's Pitt-Peters inflow settles elsewhere, docs/rotor.md), so
-    # both discretize the same equations. Measured: the march's change over the last revolution
+    # fixed in the march (with uniform inflow the march's Pitt-Peters lambda_0 follows the 3/rev
+    # thrust, 0.0148-0.0164 at mu 0.3, while the periodic solver's is one constant), so both
+    # discretize the same equations. Measured: the march's change over the last revolution
     # 2e-5 of the peak-to-peak (the transient decays by about 2 per rev); its difference to the
     # periodic answer 4.7e-3 (tip flap), 8.6e-3 (tip lag), 1.85e-2 (tip twist) of the
     # peak-to-peak: the time-discretization error of the second-order march at h = 1/96 rev
