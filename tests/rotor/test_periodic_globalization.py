@@ -190,3 +190,34 @@ def test_mu04_answer_agrees_with_the_transient_march_to_periodicity():
 
 
 TRANSIENT_BOUNDS = (1e-2, 2e-2, 4e-2)
+
+
+# -- the envelope matrix (slow) ------------------------------------------------------------------
+# Every root type (articulated rigid blade, hingeless and soft in-plane elastic blades) at mu 0,
+# 0.2 and 0.4, theta0 8 deg and 12 deg with cyclic (theta1c 0.02, theta1s -0.06), on coarse
+# discretizations (4 elements, 24 steps/rev; the grid and element corners below): the periodic
+# solve converges, whichever path it takes. The 8-66 to 32-element and 128-step cases are in
+# bench/bench_envelope.py (minutes each on the 2-core machine).
+ROOTS = {"articulated rigid": "forward-rigid", "hingeless": "hingeless-forward", "soft in-plane": "forward"}
+PITCH = {"theta0 8": {"flight.theta0": np.radians(8.0)},
+         "theta0 12 cyclic": {"flight.theta0": np.radians(12.0), "flight.theta1c": 0.02, "flight.theta1s": -0.06}}
+ENVELOPE = [(root, mu, pitch, {}) for root in ROOTS for mu in (0.0, 0.2, 0.4) for pitch in PITCH]
+ENVELOPE += [("hingeless", 0.4, "theta0 8", {"rotor.blade.elements": 8}),
+             ("hingeless", 0.4, "theta0 12 cyclic", {"solver.steps_per_rev": 18}),
+             ("soft in-plane", 0.4, "theta0 12 cyclic", {"solver.steps_per_rev": 48})]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("root, mu, pitch, extra", ENVELOPE,
+                         ids=[f"{r}-mu{m}-{p}-{'-'.join(f'{k}={v}' for k, v in e.items())}" for r, m, p, e in ENVELOPE])
+def test_the_periodic_solve_converges_over_the_envelope(root, mu, pitch, extra):
+    p = {k: v for k, v in rotor_parameters(load_scenario(REPO / "scenarios" / f"{ROOTS[root]}.toml")).items()
+         if v is not None}
+    p.update({"solver.steps_per_rev": 24, "flight.speed": mu * OMEGA_R, "flight.shaft_tilt": 0.0})
+    if p.get("rotor.blade.model") == "elastic":
+        p["rotor.blade.elements"] = 4
+    p.update(PITCH[pitch])
+    p.update(extra)
+    sol = RotorModel(p).solve_periodic()
+    assert sol.success, f"{sol.globalization}: {sol.message}"
+    assert np.all(np.isfinite(sol.hub_loads)) and sol.thrust > 0.0
