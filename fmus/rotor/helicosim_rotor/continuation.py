@@ -18,8 +18,8 @@ Newton's method at the requested condition, from a better start.
 A solve that converges by itself never comes here: its iterates, and the shipped scenarios'
 numbers, are those of plain Newton. Measured alternatives (docs/rotor.md): an Armijo
 backtracking line search on the scaled residual stalls (steps of 2^-7, residual 3.7e-2 ->
-3.2e-2 in 60 iterations: the stiff axial residual makes a narrow curved valley of the
-merit function); the rotor's own transient march reaches periodicity, but only with 96
+3.2e-2 in 60 iterations; presumably the stiff axial residual makes a narrow curved valley
+of the merit function); the rotor's own transient march reaches periodicity, but only with 96
 steps per rev (24 diverge in the second revolution) and in 15 revolutions (54 s, against
 1 s for the continuation, 4 elements).
 """
