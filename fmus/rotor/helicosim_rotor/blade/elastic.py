@@ -75,6 +75,7 @@ class ElasticBlade:
         self.P[self.free_idx, np.arange(self.ndof)] = 1.0
         self.default_chord = float(chord)
         self.root_cutout = float(root_cutout)
+        self.split_reverse_flow = True        # aero_rule; False: one rule per element (for tests)
         self._aero_points(aero_points)
         self._observation_points()
         # generalized-force scale: centrifugal flap moment of 1 rad for rotations and
@@ -112,12 +113,67 @@ class ElasticBlade:
         x = a[:, None] + half[:, None] * (1.0 + sg)
         self.xa_pts = x
         self.wa = half[:, None] * wg                       # zero for elements inboard of the cutout
+        self.Nk_a, self.theta_a, self.chord_a = self._aero_point_data(x)
+        self._aero_start = a
+        # the reverse-flow split (aero_rule): n // 2 points inboard of the boundary, the rest outboard
+        self._half_rules = (np.polynomial.legendre.leggauss(n // 2),
+                            np.polynomial.legendre.leggauss(n - n // 2))
+        self._rule_cache = None
+
+    def _aero_point_data(self, x):
+        """Nk (..., e, g, 9, 18), built-in pitch and chord (..., e, g) at aerodynamic points x (..., e, g)."""
+        st = self.st
+        xa = st.nodes[:-1]
         s_el = 2.0 * (x - xa[:, None]) / st.le[:, None] - 1.0
-        self.Nk_a, _ = interpolation_matrices(s_el, st.le)
+        lead = s_el.shape[:-2]
+        n_el, n_g = s_el.shape[-2:]
+        Nk, _ = interpolation_matrices(s_el.reshape(-1, n_g), np.tile(st.le, int(np.prod(lead, dtype=int))))
+        Nk = Nk.reshape(lead + (n_el, n_g) + Nk.shape[-2:])
         sec = st.sections.at(st.attach + x)
-        self.theta_a = sec.theta
-        ch = sec.chord
-        self.chord_a = np.where(ch > 0, ch, self.default_chord)
+        ch = np.asarray(sec.chord)
+        return Nk, np.asarray(sec.theta), np.where(ch > 0, ch, self.default_chord)
+
+    def aero_rule(self, env: BladeEnvironment):
+        """Aerodynamic quadrature (x, w, Nk, theta, chord) at the samples of env.
+
+        In forward flight the section loads have a kink (|U_T| U_T) at the reverse-flow
+        boundary U_T = 0, r = -mu R sin psi on the retreating side, and one Gauss rule across
+        it converges slowly. At each azimuth the element that contains the boundary is split
+        there: n // 2 Gauss points inboard of it, the rest outboard (the rigid blade's rule,
+        rigid.py). The boundary is taken on the undeformed blade, x = -mu R sin psi - attach
+        (x from the attachment; root angles, elastic deflection and hub motion neglected: the
+        residual offset of the kink is O(beta^2, zeta^2) of r). In hover, and at azimuths where
+        the boundary lies outside the aerodynamic span, the fixed rule (shapes (e, g)) is
+        returned; otherwise arrays with the sample axes of env.psi in front."""
+        fixed = (self.xa_pts, self.wa, self.Nk_a, self.theta_a, self.chord_a)
+        mu = float(getattr(getattr(env.rotor, "inflow", None), "mu", 0.0) or 0.0)
+        if mu == 0.0 or not self.split_reverse_flow:
+            return fixed
+        psi = np.real(np.asarray(env.psi)).astype(float)
+        key = (mu, psi.shape, psi.tobytes())
+        if self._rule_cache is not None and self._rule_cache[0] == key:
+            return self._rule_cache[1]
+        st = self.st
+        a, b = self._aero_start, st.nodes[1:]
+        kink = (-mu * self.R * np.sin(psi) - st.attach)[..., None]          # S + (1,)
+        tol = 1e-9 * st.length
+        split = (kink > a + tol) & (kink < b - tol)                           # S + (e,)
+        if not np.any(split):
+            rule = fixed
+        else:
+            (x1, w1), (x2, w2) = self._half_rules
+            k = np.where(split, kink, 0.5 * (a + b))[..., None]
+            x_in = a[:, None] + 0.5 * (k - a[:, None]) * (1.0 + x1)
+            w_in = 0.5 * (k - a[:, None]) * w1
+            x_out = k + 0.5 * (b[:, None] - k) * (1.0 + x2)
+            w_out = 0.5 * (b[:, None] - k) * w2
+            sp = split[..., None]
+            x = np.where(sp, np.concatenate([x_in, x_out], -1), self.xa_pts)
+            w = np.where(sp, np.concatenate([w_in, w_out], -1), self.wa)
+            Nk, theta, chord = self._aero_point_data(x)
+            rule = (x, w, Nk, theta, chord)
+        self._rule_cache = (key, rule)
+        return rule
 
     def _observation_points(self):
         st = self.st
@@ -168,25 +224,28 @@ class ElasticBlade:
             psi = psi[..., None]
         return arrs, psi
 
-    def _aero_density(self, ev, ed, edd, rv, rd, rdd, env: BladeEnvironment, extra=False):
+    def _aero_density(self, ev, ed, edd, rv, rd, rdd, env: BladeEnvironment, extra=False, rule=None):
         """Aerodynamic virtual work per local variable (..., e, g, 9) and thrust density (..., e, g)
-        at the aerodynamic points (eqs. 21-25 with Appendix F)."""
+        at the aerodynamic points (eqs. 21-25 with Appendix F) of `rule` (aero_rule)."""
         st = self.st
-        rotor = env.rotor
         (w, _, _, vh, air), psi = self._env_arrays(env, extra)
+        x, _, _, theta, chord = self.aero_rule(env) if rule is None else rule
+        if extra and np.ndim(x) > 2:      # sample-dependent points: the perturbation axis before (e, g)
+            x, theta, chord = (a[..., None, :, :] for a in (x, theta, chord))
         root = root_kinematics(rv, rd, rdd, st.root.geometry)
-        r0j, eej, exj, geo = section_kinematics(ev, ed, edd, self.xa_pts, self.theta_a, root, jacobian=False)
-        fA, M_x, r0, yB, zB = self._section_air_loads(ev, ed, rv, rd, r0j, eej, exj, w, vh, air, psi, env)
+        r0j, eej, exj, geo = section_kinematics(ev, ed, edd, x, theta, root, jacobian=False)
+        fA, M_x, r0, yB, zB = self._section_air_loads(ev, ed, rv, rd, r0j, eej, exj, w, vh, air, psi, env,
+                                                      theta, chord)
         Qa = project(fA, None, None, geo)
         Qa[..., 5] = Qa[..., 5] + M_x
         Qa[..., 8] = Qa[..., 8] + M_x
         return Qa, fA[..., 2]
 
-    def _section_air_loads(self, ev, ed, rv, rd, r0j, eej, exj, w, vh, air, psi, env):
+    def _section_air_loads(self, ev, ed, rv, rd, r0j, eej, exj, w, vh, air, psi, env, theta, chord):
         rotor = env.rotor
         r0, r0d = r0j[0], r0j[1]
         ee, ex = eej[0], exj[0]
-        alpha = rv[..., None, None, 2] + self.theta_a + ev[..., 5]
+        alpha = rv[..., None, None, 2] + theta + ev[..., 5]
         alpha_d = rd[..., None, None, 2] + ed[..., 5]
         ca, sa = np.cos(alpha)[..., None], np.sin(alpha)[..., None]
         yB = ca * ee - sa * ex
@@ -198,19 +257,21 @@ class ElasticBlade:
         wrel = wrel + np.stack([0.0 * lam, 0.0 * lam, -rotor.tip_speed * lam], -1)
         U_T = -np.sum(wrel * yB, -1)
         U_P = -np.sum(wrel * zB, -1)
-        F_y, F_z, M_x = section_loads(U_T, U_P, alpha, alpha_d, self.chord_a, rotor.density, rotor.airfoil)
+        F_y, F_z, M_x = section_loads(U_T, U_P, alpha, alpha_d, chord, rotor.density, rotor.airfoil)
         fA = F_y[..., None] * yB + F_z[..., None] * zB
         return fA, M_x, r0, yB, zB
 
     def _aero_resultants(self, qe, qde, qdde, env):
         st = self.st
         (w, _, _, vh, air), psi = self._env_arrays(env, False)
-        ev, ed, edd, rv, rd, rdd = local_variables(qe, qde, qdde, self.Nk_a)
+        x, wq, Nk, theta, chord = self.aero_rule(env)
+        ev, ed, edd, rv, rd, rdd = local_variables(qe, qde, qdde, Nk)
         root = root_kinematics(rv, rd, rdd, st.root.geometry)
-        r0j, eej, exj, _ = section_kinematics(ev, ed, edd, self.xa_pts, self.theta_a, root, jacobian=False)
-        fA, M_x, r0, yB, zB = self._section_air_loads(ev, ed, rv, rd, r0j, eej, exj, w, vh, air, psi, env)
+        r0j, eej, exj, _ = section_kinematics(ev, ed, edd, x, theta, root, jacobian=False)
+        fA, M_x, r0, yB, zB = self._section_air_loads(ev, ed, rv, rd, r0j, eej, exj, w, vh, air, psi, env,
+                                                      theta, chord)
         xB = np.cross(yB, zB)
-        wa = self.wa[..., None]
+        wa = wq[..., None]
         return (np.sum(wa * fA, axis=(-3, -2)),
                 np.sum(wa * (np.cross(r0, fA) + M_x[..., None] * xB), axis=(-3, -2)))
 
@@ -229,9 +290,11 @@ class ElasticBlade:
         Qel, _ = elastic_forces(qe, st.B, st.wdet, st.sec, tangent=False)
         Q = Q + Qel
         if self._aero_on(env):
-            fa, t = self._aero_density(*local_variables(qe, qde, qdde, self.Nk_a), env)
-            Q = Q - np.einsum("...ega,egai->...ei", fa * self.wa[..., None], self.Nk_a)
-            Te = np.sum(self.wa * t, -1)
+            rule = self.aero_rule(env)
+            _, wq, Nk = rule[:3]
+            fa, t = self._aero_density(*local_variables(qe, qde, qdde, Nk), env, rule=rule)
+            Q = Q - np.einsum("...ega,...egai->...ei", fa * wq[..., None], Nk)
+            Te = np.sum(wq * t, -1)
         else:
             Te = 0.0 * Q[..., 0]
         return Q, Te
@@ -273,12 +336,14 @@ class ElasticBlade:
         Te = [None, None, None]
         aero = self._aero_on(env)
         if aero:
-            Da, Ta = point_tangents(lambda *a: self._aero_density(*a[:6], env, a[6]),
-                                    *local_variables(qe, qde, qdde, self.Nk_a), which=(0, 1))
+            rule = self.aero_rule(env)
+            _, wq, Nk = rule[:3]
+            Da, Ta = point_tangents(lambda *a: self._aero_density(*a[:6], env, a[6], rule=rule),
+                                    *local_variables(qe, qde, qdde, Nk), which=(0, 1))
             Te[2] = 0.0 * Ke[0][..., 0, :]          # quasi-steady aerodynamics: no acceleration terms
             for k in range(2):
-                Ke[k] = Ke[k] - chain_points(Da[k], self.Nk_a, self.wa)
-                Te[k] = np.sum(np.matmul((Ta[k] * self.wa[..., None])[..., None, :], self.Nk_a)[..., 0, :], -2)
+                Ke[k] = Ke[k] - chain_points(Da[k], Nk, wq)
+                Te[k] = np.sum(np.matmul((Ta[k] * wq[..., None])[..., None, :], Nk)[..., 0, :], -2)
         fi = self.free_idx
         blocks, tblocks = [], []
         for k in range(3):

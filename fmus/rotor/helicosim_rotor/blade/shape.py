@@ -101,7 +101,7 @@ def local_variables(qe, qde, qdde, Nk):
     """Elastic local variables at the points (..., e, g, 6) and root DOFs (..., 3), with rates.
 
     The root DOFs are shared by all elements (columns 15-17, taken from element 0)."""
-    N6 = Nk[:, :, :6, :]
+    N6 = Nk[..., :6, :]
     out = [np.matmul(N6, np.asarray(a)[..., :, None, :, None])[..., 0] for a in (qe, qde, qdde)]
     out += [a[..., 0, 15:18] for a in (qe, qde, qdde)]
     return out
