@@ -11,6 +11,13 @@ tests/rotor/blade/example2_model.py).
   3. the harmonic balance of the test module (H harmonics, exact Galerkin projection).
 
     python bench/example2.py [--nt 64] [--H 48] [--plot fig9.png] [--branches]
+    python bench/example2.py --study-json OUT.json [--study-plot fig.png]   (`cosim study paper`)
+
+--study-json: the paper's 90 time steps ("After only 90 time steps", section 4) against our
+converged answer, for the study's report (helicosim.study): the quasi-linearization with 90
+collocation instants a period, and a generalized-alpha march with 90 steps a period (the other
+reading of the paper's count), each against the harmonic balance with H = 48 (converged: H = 56
+changes it by 1.3e-6 of the amplitude, docs/verification.md); written as JSON.
 
 --branches also computes the two other periodic solutions (B': stable, from the
 Np -> -Np march mirrored; A: unstable, continuation from the symmetric problem) and
@@ -29,7 +36,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "rotor" / "blade"))   # the test's model
 
 from example2_model import (NP2, Example2Beam, closed_form_omega1, collocation_times, mirror,  # noqa: E402
-                            periodic_solution, richardson, symmetric_branch, time_march)
+                            periodic_solution, resample, richardson, symmetric_branch, time_march)
 from test_example2 import amplitude, harmonic_balance, rel_diff  # noqa: E402
 from helicosim_rotor.fmi import fourier  # noqa: E402
 
@@ -40,13 +47,77 @@ def timed(fun, *a, **k):
     return out, time.perf_counter() - t0
 
 
+def study(path, plot=None, nt=90, H=48, periods=12):
+    """The paper's 90 time steps against the converged answer (module docstring); JSON to path."""
+    import json
+    beam = Example2Beam()
+    T = 2 * np.pi / beam.Omega
+    i = beam.i_wmid
+    # the start (selects the branch B of docs/elastic-blade.md): a march from rest, 256 steps a
+    # period (coarser marches from rest diverge in the first period's Newton), resampled to nt
+    start, t_s = timed(time_march, beam, 256, periods, nt=64)
+    q_start = resample(start.q, nt)
+    per, t_p = timed(periodic_solution, beam, nt, q0=q_start)
+    (hb, c), t_h = timed(harmonic_balance, beam, H, start.q)
+    try:             # the other reading: a march of nt steps a period, from the start's last state
+        march, t_m = timed(time_march, beam, nt, 4, nt=nt, q0=start.state[0][0], qd0=start.state[1][0],
+                           t0=start.t_end)
+        march_error = None
+    except Exception as exc:    # noqa: BLE001 -- reported in the study
+        march, t_m, march_error = None, 0.0, " ".join(str(exc).split())
+    t = collocation_times(beam, nt)
+    w_hb = hb.evaluate(c, t)[:, i]
+    tf = np.linspace(0.0, T, 720, endpoint=False)
+    w_f = hb.evaluate(c, tf)[:, i]
+    A = amplitude(w_f)
+    out = {"nt": nt, "H": H, "amplitude_m": A, "max_m": float(w_f.max()), "min_m": float(w_f.min()),
+           "periodic": {"converged": bool(per.success), "newton_iterations": int(per.nit),
+                        "max_diff_rel": float(np.max(np.abs(per.q[0, :, i] - w_hb)) / A),
+                        "max_m": float(per.q[0, :, i].max()), "min_m": float(per.q[0, :, i].min()),
+                        "seconds": t_p},
+           "start": {"steps_per_period": 256, "periods": periods,
+                     "transient_left_rel": rel_diff(start.history_w[-128:-64], start.history_w[-64:]),
+                     "max_diff_rel": float(np.max(np.abs(q_start[:, i] - w_hb)) / A), "seconds": t_s},
+           "march": ({"steps_per_period": nt, "periods": 4, "error": None,
+                      "max_diff_rel": float(np.max(np.abs(march.q[:, i] - w_hb)) / A), "seconds": t_m}
+                     if march is not None else {"steps_per_period": nt, "error": march_error}),
+           "harmonic_balance_seconds": t_h,
+           "t_over_T": list(map(float, t / T)), "w_periodic": list(map(float, per.q[0, :, i])),
+           "w_march": None if march is None else list(map(float, march.q[:, i])),
+           "w_converged": list(map(float, w_hb))}
+    Path(path).write_text(json.dumps(out, indent=1) + "\n")
+    if plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(7, 3.8))
+        ax.plot(tf / T, w_f, "-", color="k", lw=1.2, label=f"converged: harmonic balance, H = {H}")
+        ax.plot(t / T, per.q[0, :, i], "o", ms=3, mfc="none", label=f"quasi-linearization, {nt} instants")
+        if march is not None:
+            ax.plot(t / T, march.q[:, i], "+", ms=4, label=f"time march, {nt} steps a period")
+        ax.set_xlabel("t / T  (T = 2 pi / Omega)")
+        ax.set_ylabel("mid-span deflection w(L/2, t) [m]")
+        ax.set_title("Example 2 (Fig. 9): the paper's 90 time steps against the converged answer", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(plot, dpi=100)
+        plt.close(fig)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--nt", type=int, default=64, help="collocation instants of the periodic solver")
     ap.add_argument("--H", type=int, default=48, help="harmonics of the harmonic balance")
     ap.add_argument("--plot", help="save mid-span deflection over one period (like Fig. 9) to this file")
     ap.add_argument("--branches", action="store_true", help="also the coexisting solutions B' and A")
+    ap.add_argument("--study-json", help="only the study's comparison (90 time steps) to this JSON file")
+    ap.add_argument("--study-plot", help="with --study-json: its figure")
     args = ap.parse_args(argv)
+    if args.study_json:
+        study(args.study_json, args.study_plot)
+        return
     nt = args.nt
 
     beam = Example2Beam()

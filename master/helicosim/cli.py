@@ -326,7 +326,7 @@ def cmd_plot(args) -> int:
 
 def cmd_study(args) -> int:
     from . import study
-    study.main(args.output, quick=args.quick, fmu_dir=args.fmu_dir)
+    study.main(args.output, quick=args.quick, fmu_dir=args.fmu_dir, jobs=args.jobs)
     return EXIT_OK
 
 
@@ -394,7 +394,9 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("study", help="the paper's coupled study: figures, CSVs, deviation table, claims")
     st.add_argument("name", choices=["paper"], help="the study (paper: Xiong & Yu section 5)")
     st.add_argument("-o", "--output", default="study", metavar="DIR", help="output folder (default study/)")
-    st.add_argument("--quick", action="store_true", help="4 elements, 24 steps a rev (tests)")
+    st.add_argument("--quick", action="store_true", help="hover only, 4 elements, 24 steps a rev (tests)")
+    st.add_argument("--jobs", type=int, default=2, metavar="N",
+                    help="worker processes for the independent cases (default 2; 1: in this process)")
     st.add_argument("--fmu-dir", default=str(DEFAULT_FMU_DIR), metavar="DIR",
                     help="where FMUs are built or reused (default build/fmus)")
     st.set_defaults(func=cmd_study)
