@@ -103,6 +103,28 @@ def test_a_failed_case_is_reported_and_the_study_goes_on(fmu_dir, tmp_path, monk
     assert [c["verdict"] for c in summary["claims"]] == ["undetermined"] * 3
 
 
+def _fake_job(kind, name, quick, fmu_dir, out):
+    import os
+    if name == "hover:coupled":
+        os._exit(3)                              # the worker dies (as an FMU abort would)
+    return {"ok": True, "message": "", "kind": kind, "name": name, "wall": 0.0, "cpu": 0.0}
+
+
+def test_a_dead_worker_is_a_failed_case(tmp_path, monkeypatch):
+    """A job whose worker process dies breaks the pool; the jobs that were pending are rerun one
+    at a time in fresh processes, and the one that dies again is reported as failed."""
+    from helicosim import build
+    monkeypatch.setattr(study, "MP_CONTEXT", "fork")       # the children see the patched module
+    monkeypatch.setattr(study, "_job", _fake_job)
+    monkeypatch.setattr(build, "build_rotor", lambda d: None)
+    monkeypatch.setattr(build, "build_fuselage", lambda a, d: None)
+    runs = study.run_all(True, tmp_path, tmp_path, jobs=2, progress=lambda m: None)
+    dead = runs["cases"]["hover:coupled"]
+    assert not dead["ok"] and "worker process died" in dead["message"]
+    assert all(c["ok"] for n, c in runs["cases"].items() if n != "hover:coupled")
+    assert runs["tables"]["ok"] and runs["example2"]["ok"]
+
+
 @pytest.mark.slow
 def test_full_study_verdicts(fmu_dir, tmp_path):
     """The full study (8 elements, 36 steps, 9 cases). The verdicts we report in docs/results.md

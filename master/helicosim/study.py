@@ -45,6 +45,7 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +81,7 @@ HUB = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
 # the claims speak of the blades' vibration loads of the paper's figures (relative quantities)
 BLADE = [q for q in QUANTITIES if q not in HUB and not q.endswith("_abs")]
 STATIONS = ("pilot", "tail_rotor")          # the coupled airframe's stations in the vibration figure
+MP_CONTEXT = "spawn"   # the workers' start method (fresh interpreters; tests use fork)
 WITHIN = 0.10          # claim 1: within 10 %
 COINCIDE = 0.02        # claim 2: "nearly coincident" read as within 2 %
 
@@ -227,12 +229,26 @@ def run_all(quick: bool, fmu_dir, out: Path, jobs: int = 2, progress=print) -> d
         import multiprocessing
         saved = os.environ.get("OPENBLAS_NUM_THREADS")
         os.environ["OPENBLAS_NUM_THREADS"] = "1"     # one BLAS thread per worker: the workers share the cores
+        ctx = multiprocessing.get_context(MP_CONTEXT)
         try:
-            with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
-                futs = [ex.submit(_job, kind, name, quick, str(fmu_dir), str(out)) for kind, name in work]
-                for f in futs:
-                    results.append(f.result())
-                    _report(results[-1], progress)
+            retry = []
+            with ProcessPoolExecutor(jobs, mp_context=ctx) as ex:
+                futs = [(w, ex.submit(_job, *w, quick, str(fmu_dir), str(out))) for w in work]
+                for w, f in futs:
+                    try:
+                        results.append(f.result())
+                        _report(results[-1], progress)
+                    except BrokenProcessPool:      # a worker died: which job killed it is unknown
+                        retry.append(w)
+            for w in retry:                        # each alone in a fresh process
+                t1 = time.perf_counter()
+                try:
+                    with ProcessPoolExecutor(1, mp_context=ctx) as ex:
+                        results.append(ex.submit(_job, *w, quick, str(fmu_dir), str(out)).result())
+                except BrokenProcessPool as exc:
+                    results.append({"ok": False, "kind": w[0], "name": w[1], "wall": time.perf_counter() - t1,
+                                    "cpu": 0.0, "message": f"its worker process died ({exc})"})
+                _report(results[-1], progress)
         finally:
             if saved is None:
                 os.environ.pop("OPENBLAS_NUM_THREADS", None)
