@@ -215,6 +215,11 @@ def plot_elements(data, png: Path) -> None:
     from matplotlib.ticker import NullFormatter
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_title("Rotor periodic solve (rigid hub) against the elements per blade")
+    _finish(fig, ax, png)
+
+
+def _finish(fig, ax, png: Path) -> None:
+    import matplotlib.pyplot as plt
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -243,11 +248,7 @@ def plot_airframe(data, png: Path) -> None:
     ax.set_xlabel("airframe DOFs (shaft-only, then the generated lattice)")
     ax.set_ylabel("wall time [s]")
     ax.set_title("Fuselage model against the airframe DOFs")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, png)
 
 
 def main(argv=None):
