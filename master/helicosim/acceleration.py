@@ -262,7 +262,10 @@ class ReceptanceQN(Acceleration):
             self._rejections += 1
             base, rbase = self._best[0], self._best[2]
         else:
-            slow = self._best is not None and norm > self.refresh_rate * self._best[1]
+            # with trim the residual falls slowly because the controls still move (a fresh
+            # rotor Jacobian would not help: measured 5 Jacobians in 9 iterations of
+            # forward-trimmed), so there the rotor's Jacobian is taken once
+            slow = (u.size == 0 and self._best is not None and norm > self.refresh_rate * self._best[1])
             self._best = (xa, norm, r)
             self._rejections = 0
             self._refresh(slow)
