@@ -161,6 +161,7 @@ def independent_columns(V: np.ndarray, eps: float) -> list[int]:
 
 # receptance-qn retakes the rotor Jacobian when an iteration cuts the residual by less than this
 REFRESH_RATE = 0.1
+TRIM_REFRESH_RATE = 0.5     # the same with [trim]
 
 
 class ReceptanceQN(Acceleration):
@@ -262,10 +263,12 @@ class ReceptanceQN(Acceleration):
             self._rejections += 1
             base, rbase = self._best[0], self._best[2]
         else:
-            # with trim the residual falls slowly because the controls still move (a fresh
-            # rotor Jacobian would not help: measured 5 Jacobians in 9 iterations of
-            # forward-trimmed), so there the rotor's Jacobian is taken once
-            slow = (u.size == 0 and self._best is not None and norm > self.refresh_rate * self._best[1])
+            # with trim the residual also falls slowly because the controls still move, so
+            # there "slow" means not even halved (measured on forward-trimmed: 5 Jacobians in 9
+            # iterations with the 10x rule, 65 s; 1 Jacobian made forward-rigid's coupled trim
+            # diverge)
+            rate = self.refresh_rate if u.size == 0 else TRIM_REFRESH_RATE
+            slow = self._best is not None and norm > rate * self._best[1]
             self._best = (xa, norm, r)
             self._rejections = 0
             self._refresh(slow)
