@@ -59,7 +59,7 @@ MASTER_KEYS: tuple[Key, ...] = (
     Key("coupling.rotor_jacobian", "string", "", "fmu",
         "receptance-qn only: `fmu`: the rotor FMU's own derivative of its periodic map "
         "(fmi2GetDirectionalDerivative) at the first iteration and whenever an iteration cuts the "
-        "residual by less than 10x, the inertia prior (coupling.rotor_inertia) where the FMU has "
+        "residual by less than 10x (2x with [trim]), the inertia prior (coupling.rotor_inertia) where the FMU has "
         "none; `secant`: the inertia prior and secant updates only (docs/coupling.md)",
         choices=("fmu", "secant")),
     Key("coupling.relaxation", "real", "", 0.5,
