@@ -49,6 +49,12 @@ SWEEP_TOP_LEVEL = ("scenario", "grid", "cases", "sweep")
 SWEEP_OPTIONS = {"name": str, "warm_start": bool}
 RESERVED = ("output.mcap", "output.summary")   # the sweep writes each point's outputs
 DEFAULT_FMU_DIR = Path("build") / "fmus"
+# Dask configuration of the local cluster's workers (docs/sweeps.md, "Where the overhead per
+# point went"): the worker's statistical profiler (distributed.worker.profile, a thread that
+# takes the GIL every 10 ms to sample every thread's stack) cost 15-20 % of a point's CPU time
+# (measured: rigid blades, CPU time of 5 points in one worker against the same runs in a plain
+# process: +21 % with it, +6 % without)
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 # progress(event, data): "start" {total, skipped, workers}, "update" {done, failed,
 # running, total, eta}, "point" {row}
@@ -320,6 +326,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
     from .api import run
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     point_dir = Path(task["dir"])
     point_dir.mkdir(parents=True, exist_ok=True)
     scenario: Scenario = task["scenario"]
@@ -362,6 +369,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
         if isinstance(exc, (KeyboardInterrupt, SystemExit)):
             row["status"] = "interrupted"
     row["wall_time"] = time.perf_counter() - t0
+    row["cpu_time"] = time.process_time() - c0    # the worker process's CPU time, all threads
     row = {k: _json_value(v) for k, v in row.items()}
     if row["status"] != "interrupted":
         _write_json(point_dir / "junction.json", junction)
@@ -387,6 +395,10 @@ class SweepResult:
     csv: Path
     plots: list[Path] = field(default_factory=list)
     wall_time: float = 0.0
+    # the client's phases [s]: load (the sweep file and every point's scenario), build (the FMU
+    # builds or their hash check), cluster (start or connect), run (submission to the last
+    # result), close (the client and the local cluster), results (the table), plots
+    timing: dict[str, float] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -432,9 +444,11 @@ def _start_client(scheduler: str | None, workers: int | None):
     except ValueError:      # not the main thread
         old = None
     env = dict(os.environ)
+    import dask
     try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+        with dask.config.set(WORKER_CONFIG):     # the nannies pass this config to their workers
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
@@ -463,6 +477,15 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
 
     t_start = time.perf_counter()
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
+    timing: dict[str, float] = {}
+    tick = [time.perf_counter()]
+
+    def phase(name):
+        now = time.perf_counter()
+        timing[name] = timing.get(name, 0.0) + now - tick[0]
+        tick[0] = now
+
+    phase("load")
     emit = progress or (lambda e, d: None)
     should_stop = should_stop or (lambda: False)
     out = Path(out_dir if out_dir is not None else Path("results") / spec.name).resolve()
@@ -493,7 +516,9 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
             else:
                 fuselage_paths[p.id] = Path(build.build_fuselage(sc["fuselage.airframe"], fmu_dir)).resolve()
 
+        phase("build")
         client, cluster = _start_client(scheduler, workers)
+        phase("cluster")
         try:
             mode = ship if ship != "auto" else ("bytes" if scheduler else "path")
             refs: dict[Path, Any] = {}
@@ -594,7 +619,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                         row = _base_row(spec, p, None)
                         row.update(status="failed", converged=False,
                                    message=f"worker failed: {exc.__class__.__name__}: {exc}"[:2000],
-                                   wall_time=None, worker=None)
+                                   wall_time=None, cpu_time=None, worker=None)
                         _write_json(points_dir / p.id / "junction.json", None)
                     if row.get("status") == "interrupted":
                         continue
@@ -632,6 +657,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                             ran += 1
                 client.cancel(list(futures))
         finally:
+            phase("run")
             try:
                 client.close(timeout=10)
             except Exception:
@@ -642,14 +668,17 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                 except Exception:
                     pass
 
+        phase("close")
     table, parquet, csv = write_results(spec, out)
+    phase("results")
     plots = write_plots(spec, table, out / "plots")
+    phase("plots")
     statuses = list(table["status"]) if "status" in table else []
     n_failed = sum(1 for s in statuses if s not in ("converged", None) and s == s)
     missing = len(spec.points) - sum(1 for s in statuses if isinstance(s, str))
     return SweepResult(spec=spec, directory=out, table=table, ran=ran, skipped=skipped,
                        failed=n_failed, missing=missing, interrupted=interrupted, parquet=parquet,
-                       csv=csv, plots=plots, wall_time=time.perf_counter() - t_start)
+                       csv=csv, plots=plots, wall_time=time.perf_counter() - t_start, timing=timing)
 
 
 # --------------------------------------------------------------------------- outputs
