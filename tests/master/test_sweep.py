@@ -84,6 +84,11 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     assert len(table) == 4 and list(table["status"]) == ["converged"] * 4
     assert pd.read_csv(res.csv).shape[0] == 4
     assert (tmp_path / "out" / "plots" / "hub_loads.png").is_file()
+    # each point's CPU time in its worker (the worker process, all threads): positive, and at
+    # most its wall time on the worker's cores (one compute thread; the others mostly wait)
+    assert all(0 < c <= 2 * w for c, w in zip(table["cpu_time"], table["wall_time"]))
+    assert {"load", "build", "cluster", "run", "close", "results", "plots"} <= set(res.timing)
+    assert all(t >= 0 for t in res.timing.values()) and sum(res.timing.values()) <= res.wall_time + 1e-6
     proc = subprocess.run([sys.executable, "-c", DIRECT, json.dumps([p.overrides for p in res.spec.points]),
                            str(FORWARD_RIGID), str(tmp_path), str(FMUS)],
                           capture_output=True, text=True, env=dict(os.environ, **ONE_THREAD), timeout=300)
@@ -109,6 +114,26 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     assert again.converged and again.iterations <= max(2, cold.iterations // 3) and again.iterations < cold.iterations
     assert np.allclose(again.hub_loads, cold.hub_loads, rtol=0,
                        atol=1e-4 * np.abs(cold.hub_loads).max())
+
+
+def test_local_workers_run_without_the_statistical_profiler():
+    """The local cluster's workers get helicosim.sweep.WORKER_CONFIG: no profiler thread (it
+    took the GIL every 10 ms and cost 15-20 % of a point's CPU time, docs/sweeps.md); the
+    client's own Dask configuration is left as it was."""
+    import dask
+    import distributed  # noqa: F401  (declares the distributed.* configuration)
+
+    from helicosim import sweep as sweep_mod
+    before = dask.config.get("distributed.worker.profile.enabled")
+    client, cluster = sweep_mod._start_client(None, 1)
+    try:
+        flags = client.run(lambda dask_worker: ("profile" in dask_worker.periodic_callbacks,
+                                                dask.config.get("distributed.worker.profile.enabled")))
+    finally:
+        client.close()
+        cluster.close()
+    assert len(flags) == 1 and all(tuple(f) == (False, False) for f in flags.values()), flags
+    assert dask.config.get("distributed.worker.profile.enabled") == before
 
 
 def test_warm_start_chains_and_agreement(tmp_path):
