@@ -66,6 +66,9 @@ class RunResult:
     coupling: Any = None         # the coupling.CouplingResult
     timing: dict[str, float] = field(default_factory=dict)   # build, rotor, fuselage, master, total [s]
     fmi_calls: dict[str, int] = field(default_factory=dict)
+    # receptance-qn: the rotor Jacobian the run used last (on the receptance's coefficient
+    # index), to start a neighbouring point from (`run(..., rotor_jacobian0=...)`); else None
+    rotor_jacobian: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
@@ -127,9 +130,13 @@ def obtain_fmus(scenario: Scenario, fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None):
     return rotor, fuselage
 
 
-def _receptance_qn(rotor, fuselage, model: str, omega: float, n: int, mask, log, use_fmu: bool):
+def _receptance_qn(rotor, fuselage, model: str, omega: float, n: int, mask, log, use_fmu: bool,
+                   jacobian0=None, used=None):
     """The receptance quasi-Newton (docs/coupling.md): the fuselage's receptance probed
-    through FMI, the prior rotor Jacobian from the rotor's inertia outputs."""
+    through FMI, the prior rotor Jacobian from the rotor's inertia outputs. `jacobian0`: a
+    rotor Jacobian given by the caller, used instead of the rotor FMU's own the first time the
+    iteration asks for one (the FMU's own again when an iteration is slow); `used` (a dict)
+    receives the last Jacobian used, as "J"."""
     from . import interface_inertia, receptance
     from .acceleration import ReceptanceQN
 
@@ -138,18 +145,35 @@ def _receptance_qn(rotor, fuselage, model: str, omega: float, n: int, mask, log,
     log.metadata("helicosim.receptance", {
         "probes": str(rec.probes), "seconds": f"{rec.seconds:.6f}", "rotor_inertia": model,
         "M": json.dumps(inertia.tolist())})
+    used = {} if used is None else used
+    m = len(rec.index)
+    given = [np.asarray(jacobian0, dtype=float) if jacobian0 is not None
+             and np.shape(jacobian0) == (m, m) else None]
+
+    def rotor_jacobian():
+        J, given[0] = (given[0], None) if given[0] is not None else (rotor.jacobian(rec.index), None)
+        if J is not None:
+            used["J"] = J
+        return J
+
+    if given[0] is not None:
+        log.metadata("helicosim.rotor_jacobian0", {"given": "true", "size": str(m)})
     return ReceptanceQN(rec, receptance.inertia_jacobian(inertia, omega, n, rec.index),
-                        rotor_jacobian=(lambda: rotor.jacobian(rec.index)) if use_fmu else None)
+                        rotor_jacobian=rotor_jacobian if use_fmu else None)
 
 
 def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None, summary=None,
         fmu_dir=DEFAULT_FMU_DIR, rotor_fmu=None, should_stop: Callable[[], bool] | None = None,
-        cwd=None, junction0=None) -> RunResult:
+        cwd=None, junction0=None, rotor_jacobian0=None) -> RunResult:
     """Run a scenario (path, TOML text, dict or Scenario) with `--set`-style overrides
     ("key=value" strings). `mcap`/`summary` override output.mcap/output.summary.
     `junction0`: the partition iteration's initial junction motion ((6, 2N+1) coefficients,
     e.g. a neighbouring point's `RunResult.junction`: a warm start); None starts from the
-    undeformed junction (ignored in rigid-hub)."""
+    undeformed junction (ignored in rigid-hub). `rotor_jacobian0`: with receptance-qn and
+    `coupling.rotor_jacobian = "fmu"`, the rotor Jacobian to take first instead of the rotor
+    FMU's directional derivatives (a neighbouring point's `RunResult.rotor_jacobian`: it
+    changes the iteration's path, not its fixed point; the FMU's own is taken when an
+    iteration is slow); ignored when its shape does not fit."""
     from helicosim_fmi import contract, fourier
 
     from . import interface_inertia
@@ -256,9 +280,11 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             trim = TrimNewton(spec, {k: scenario[k] for k in CONTROLS})
         mask = (fourier.blade_passage_mask(n, blades) if scenario["coupling.filter"] == "blade-passage"
                 else None)
+        jacobian_used: dict = {}
         if qn:
             acceleration = _receptance_qn(rotor, fuselage, qn_model, omega, n, mask, log,
-                                          scenario["coupling.rotor_jacobian"] == "fmu")
+                                          scenario["coupling.rotor_jacobian"] == "fmu",
+                                          rotor_jacobian0, jacobian_used)
         elif fuselage is None:       # rigid hub: no partition iteration to accelerate
             acceleration = make_acceleration("none", scenario["coupling.relaxation"])
         else:
@@ -306,7 +332,8 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             scenario=scenario, coupling=result,
             timing={"build": t_build, "rotor": t_rotor, "fuselage": t_fus,
                     "master": t_all - t_build - t_rotor - t_fus, "total": t_all},
-            fmi_calls={"rotor": fmus[0].fmi_calls, "fuselage": fmus[1].fmi_calls if len(fmus) > 1 else 0})
+            fmi_calls={"rotor": fmus[0].fmi_calls, "fuselage": fmus[1].fmi_calls if len(fmus) > 1 else 0},
+            rotor_jacobian=jacobian_used.get("J"))
     except BaseException as exc:
         if should_stop() or isinstance(exc, KeyboardInterrupt):
             log.status("interrupted", f"interrupted by the user; {exc}".rstrip("; "))

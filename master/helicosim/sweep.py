@@ -11,6 +11,7 @@ A sweep file names a base scenario and the swept keys:
     [sweep]
     name = "speed-sweep"
     warm_start = true
+    warm_jacobian = true                      # the default; see below
 
 Every point is validated in the client (the scenario loader, with the point's values as
 overrides) before anything is built or submitted; the FMUs are built once in the client and
@@ -25,6 +26,9 @@ a point starts its partition iteration from the converged junction motion of its
 predecessor in the chain (the nearest smaller value of the first key), submitted when the
 predecessor finishes. The chains are fixed by the sweep file, not by the workers or the
 order of completion, so the numbers do not depend on the number of workers either way.
+With receptance-qn (the default acceleration) a warm-started point also starts from its
+predecessor's rotor Jacobian (`helicosim.run(..., rotor_jacobian0=...)`, unless
+`warm_jacobian = false`) instead of taking the rotor FMU's directional derivatives.
 """
 from __future__ import annotations
 
@@ -46,7 +50,7 @@ from .errors import InputError
 from .scenario import KEYS, PATH_KEYS, SET_SOURCE, TABLES, Scenario, load_scenario
 
 SWEEP_TOP_LEVEL = ("scenario", "grid", "cases", "sweep")
-SWEEP_OPTIONS = {"name": str, "warm_start": bool}
+SWEEP_OPTIONS = {"name": str, "warm_start": bool, "warm_jacobian": bool}
 RESERVED = ("output.mcap", "output.summary")   # the sweep writes each point's outputs
 DEFAULT_FMU_DIR = Path("build") / "fmus"
 # Dask configuration of the local cluster's workers (docs/sweeps.md, "Where the overhead per
@@ -85,6 +89,7 @@ class SweepSpec:
     keys: list[str]               # swept keys: the grid's, then keys only the cases set
     points: list[Point]
     warm_start: bool
+    warm_jacobian: bool = True    # with warm_start: also the predecessor's rotor Jacobian
 
 
 def _short(v) -> str:
@@ -215,7 +220,7 @@ def load_sweep(path) -> SweepSpec:
     if warm:
         _chain(points, keys)
     return SweepSpec(path=path, name=name, scenario_path=scenario_path, keys=keys, points=points,
-                     warm_start=warm)
+                     warm_start=warm, warm_jacobian=opts.get("warm_jacobian", True))
 
 
 def _chain(points: list[Point], keys: list[str]) -> None:
@@ -350,19 +355,23 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
                     return False
         except Exception:
             should_stop = None
-    junction = None
+    junction = jacobian = None
     try:
         rotor = _local_fmu(rotor_ref)
         if fuselage_ref is not None:
             scenario.values["fuselage.fmu"] = Path(_local_fmu(fuselage_ref))
             scenario.values["fuselage.airframe"] = None
+        jac0 = task.get("rotor_jacobian0")
         res = run(scenario, mcap=point_dir / "run.mcap", summary=point_dir / "summary.json",
                   rotor_fmu=rotor, should_stop=should_stop,
-                  junction0=None if junction0 is None else np.asarray(junction0))
+                  junction0=None if junction0 is None else np.asarray(junction0),
+                  rotor_jacobian0=None if jac0 is None else np.asarray(jac0))
         row.update(row_from_summary(res.summary, scenario["rotor.blades"]))
         row.update(status=res.status, message=res.message)
         if res.junction is not None and res.converged:
             junction = np.asarray(res.junction).tolist()
+            if res.rotor_jacobian is not None:
+                jacobian = np.asarray(res.rotor_jacobian).tolist()
     except BaseException as exc:      # a point's failure is a row, not a crash of the sweep
         row.update(status="failed", converged=False,
                    message=f"{exc.__class__.__name__}: {' '.join(str(exc).split())}"[:2000])
@@ -373,6 +382,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
     row = {k: _json_value(v) for k, v in row.items()}
     if row["status"] != "interrupted":
         _write_json(point_dir / "junction.json", junction)
+        _write_json(point_dir / "rotor_jacobian.json", jacobian)
         _write_json(point_dir / "row.json", row)
     return {"row": row, "junction": junction}
 
@@ -405,12 +415,13 @@ class SweepResult:
         return not self.failed and not self.missing and not self.interrupted
 
 
-def _base_row(spec: SweepSpec, p: Point, warm: str | None) -> dict:
+def _base_row(spec: SweepSpec, p: Point, warm: str | None, jacobian_from: str | None = None) -> dict:
     row = {"index": p.index, "id": p.id, "origin": p.origin}
     for k in spec.keys:
         v = p.values.get(k, p.scenario[k])
         row[k] = str(v) if isinstance(v, Path) else v
     row["warm_start_from"] = warm or ""
+    row["rotor_jacobian_from"] = jacobian_from or ""
     return row
 
 
@@ -421,9 +432,9 @@ def _read_row(point_dir: Path) -> dict | None:
         return None
 
 
-def _read_junction(point_dir: Path):
+def _read_junction(point_dir: Path, name: str = "junction.json"):
     try:
-        return json.loads((point_dir / "junction.json").read_text(encoding="utf-8"))
+        return json.loads((point_dir / name).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
 
@@ -544,8 +555,15 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
             t_run = time.perf_counter()
 
             def submit(p: Point, junction0, warm_from):
+                jac, jac_from = None, None
+                if junction0 is not None and spec.warm_jacobian:   # the predecessor's rotor Jacobian
+                    r = done.get(p.previous)
+                    if r is not None and r.get("status") == "converged":
+                        jac = _read_junction(points_dir / p.previous, "rotor_jacobian.json")
+                        jac_from = p.previous if jac is not None else None
                 task = {"dir": str(points_dir / p.id), "scenario": p.scenario,
-                        "row": _base_row(spec, p, warm_from), "stop_event": stop_name}
+                        "row": _base_row(spec, p, warm_from, jac_from), "stop_event": stop_name,
+                        "rotor_jacobian0": jac}
                 fus = fuselage_paths.get(p.id)
                 fut = client.submit(run_point, task, ref(rotor_path),
                                     ref(fus) if fus is not None else None, junction0,

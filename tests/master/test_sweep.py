@@ -154,12 +154,49 @@ def test_warm_start_chains_and_agreement(tmp_path):
     b = run_sweep(warm, tmp_path / "warm", workers=1, fmu_dir=FMUS)
     assert a.success and b.success
     assert list(b.table["warm_start_from"]) == [f"{p47.id}+{p40.id}", "", p40.id]
+    # receptance-qn: a warm point also starts from its predecessor's rotor Jacobian
+    assert list(b.table["rotor_jacobian_from"]) == [p47.id, "", p40.id]
+    assert list(a.table["rotor_jacobian_from"]) == ["", "", ""]
     assert b.table["iterations"][1] == a.table["iterations"][1]      # the cold start of the chain
     for i in (0, 2):
         assert b.table["iterations"][i] < a.table["iterations"][i]
         for c in ("Fz", "Mx", "My"):
             ref = a.table[f"hub.{c}.nbrev"][i]
             assert b.table[f"hub.{c}.nbrev"][i] == pytest.approx(ref, rel=1e-4)
+
+
+def test_run_from_a_neighbours_rotor_jacobian(tmp_path, monkeypatch):
+    """helicosim.run(..., rotor_jacobian0=J): receptance-qn takes J (a neighbouring point's
+    RunResult.rotor_jacobian) instead of the rotor FMU's directional derivatives, and
+    converges to the cold run's answer (the coupling tolerance 1e-6 on the junction motion:
+    1e-4 relative on the hub loads, as the warm-start test); a J of the wrong shape is
+    ignored. Counted on the master's side: RotorPeriodic.jacobian, the only caller of
+    fmi2GetDirectionalDerivative."""
+    from helicosim import periodic_fmus
+    calls = []
+    original = periodic_fmus.RotorPeriodic.jacobian
+
+    def counting(self, index):
+        calls.append(len(index))
+        return original(self, index)
+
+    monkeypatch.setattr(periodic_fmus.RotorPeriodic, "jacobian", counting)
+
+    def run(speed, **kw):
+        calls.clear()
+        r = helicosim.run(FORWARD_RIGID, [f"flight.speed={speed}"], mcap=tmp_path / "r.mcap",
+                          fmu_dir=FMUS, **kw)
+        return r, len(calls)
+
+    r40, n40 = run(40.0)
+    assert r40.converged and n40 >= 1 and r40.rotor_jacobian.shape == (calls[0], calls[0])
+    cold, n_cold = run(47.0)
+    warm, n_warm = run(47.0, junction0=r40.junction, rotor_jacobian0=r40.rotor_jacobian)
+    assert cold.converged and warm.converged and n_cold >= 1
+    assert n_warm < n_cold             # the neighbour's Jacobian replaced the FMU's (at least once)
+    assert np.allclose(warm.hub_loads, cold.hub_loads, rtol=0, atol=1e-4 * np.abs(cold.hub_loads).max())
+    bad, n_bad = run(47.0, junction0=r40.junction, rotor_jacobian0=np.zeros((2, 2)))
+    assert bad.converged and n_bad >= 1   # the wrong shape: the FMU's own Jacobian
 
 
 def test_failed_point_exits_3_and_resume_redoes_only_it(tmp_path):
