@@ -49,12 +49,13 @@ AIRFRAMES = [REPO / "fmus" / "fuselage" / "airframes" / f"{a}.toml" for a in ("a
 SCENARIO = {"rigid": REPO / "scenarios" / "forward-rigid.toml", "elastic": REPO / "scenarios" / "forward.toml"}
 
 
-def sweep_file(folder: Path, blades: str, warm: bool) -> Path:
-    path = folder / f"{blades}-{'warm' if warm else 'cold'}.toml"
+def sweep_file(folder: Path, blades: str, warm: bool, jacobian: bool = True) -> Path:
+    path = folder / f"{blades}-{'warm' if warm else 'cold'}{'' if jacobian else '-nojac'}.toml"
     path.write_text(f"scenario = {json.dumps(str(SCENARIO[blades]))}\n[grid]\n"
                     f'"flight.speed" = {json.dumps(SPEEDS)}\n'
                     f'"fuselage.airframe" = {json.dumps([str(a) for a in AIRFRAMES])}\n'
-                    f'[sweep]\nname = "bench-{blades}"\nwarm_start = {str(warm).lower()}\n')
+                    f'[sweep]\nname = "bench-{blades}"\nwarm_start = {str(warm).lower()}\n'
+                    f'warm_jacobian = {str(jacobian).lower()}\n')
     return path
 
 
@@ -83,6 +84,7 @@ def bench(blades: str, work: Path, fmus: Path, compare_profiler: bool = False) -
         same = all(int(row["iterations"]) == plain[row["id"]][1] for _, row in tab.iterrows())
         out[f"same_iterations{workers}"] = same
         out["cold_iterations"] = int(tab["iterations"].sum())
+        out[f"cold_cpu{workers}"] = float(tab["cpu_time"].sum())
     if compare_profiler:
         saved = dict(sweep_mod.WORKER_CONFIG)
         sweep_mod.WORKER_CONFIG.clear()          # Dask's defaults: the profiler on
@@ -99,6 +101,13 @@ def bench(blades: str, work: Path, fmus: Path, compare_profiler: bool = False) -
     out["warm_iterations"] = int(warm.table["iterations"].sum())
     out["warm_failed"] = warm.failed
     out["sweep_warm2"] = warm.wall_time
+    out["warm_cpu"] = float(warm.table["cpu_time"].sum())
+    nojac = load_sweep(sweep_file(work, blades, True, jacobian=False))
+    nj = run_sweep(nojac, work / f"{blades}-warm-nojac-2", workers=2, fmu_dir=fmus)
+    out["warm_nojac_iterations"] = int(nj.table["iterations"].sum())
+    out["warm_nojac_cpu"] = float(nj.table["cpu_time"].sum())
+    out["sweep_warm_nojac2"] = nj.wall_time
+    out["warm_nojac_failed"] = nj.failed
     return out
 
 
@@ -143,7 +152,13 @@ def main() -> None:
             print(f"  warm start (2 workers): {r['warm_iterations']} coupling iterations against "
                   f"{r['cold_iterations']} cold ({100 * (1 - r['warm_iterations'] / r['cold_iterations']):.0f} % fewer), "
                   f"{r['sweep_warm2']:.1f} s against {r['sweep2']:.1f} s cold "
-                  f"({100 * (1 - r['sweep_warm2'] / r['sweep2']):.0f} % less wall); failed {r['warm_failed']}")
+                  f"({100 * (1 - r['sweep_warm2'] / r['sweep2']):.0f} % less wall); CPU time of the points "
+                  f"{r['warm_cpu']:.1f} s against {r['cold_cpu2']:.1f} s cold "
+                  f"({100 * (1 - r['warm_cpu'] / r['cold_cpu2']):.0f} % less); failed {r['warm_failed']}")
+            print(f"  warm start without the predecessor's rotor Jacobian (warm_jacobian = false): "
+                  f"{r['warm_nojac_iterations']} iterations ({100 * (1 - r['warm_nojac_iterations'] / r['cold_iterations']):.0f} % "
+                  f"fewer than cold), {r['sweep_warm_nojac2']:.1f} s, CPU time of the points {r['warm_nojac_cpu']:.1f} s "
+                  f"({100 * (1 - r['warm_nojac_cpu'] / r['cold_cpu2']):.0f} % less than cold); failed {r['warm_nojac_failed']}")
     finally:
         if not args.out:
             shutil.rmtree(work, ignore_errors=True)

@@ -191,9 +191,11 @@ def test_run_from_a_neighbours_rotor_jacobian(tmp_path, monkeypatch):
     r40, n40 = run(40.0)
     assert r40.converged and n40 >= 1 and r40.rotor_jacobian.shape == (calls[0], calls[0])
     cold, n_cold = run(47.0)
+    warm_x, n_warm_x = run(47.0, junction0=r40.junction)      # the junction motion only
     warm, n_warm = run(47.0, junction0=r40.junction, rotor_jacobian0=r40.rotor_jacobian)
-    assert cold.converged and warm.converged and n_cold >= 1
-    assert n_warm < n_cold             # the neighbour's Jacobian replaced the FMU's (at least once)
+    assert cold.converged and warm_x.converged and warm.converged and n_cold >= 1 and n_warm_x >= 1
+    assert n_warm < n_warm_x           # the neighbour's Jacobian replaced the FMU's first one
+    assert warm.rotor_jacobian is not None
     assert np.allclose(warm.hub_loads, cold.hub_loads, rtol=0, atol=1e-4 * np.abs(cold.hub_loads).max())
     bad, n_bad = run(47.0, junction0=r40.junction, rotor_jacobian0=np.zeros((2, 2)))
     assert bad.converged and n_bad >= 1   # the wrong shape: the FMU's own Jacobian
