@@ -55,9 +55,9 @@ RESERVED = ("output.mcap", "output.summary")   # the sweep writes each point's o
 DEFAULT_FMU_DIR = Path("build") / "fmus"
 # Dask configuration of the local cluster's workers (docs/sweeps.md, "Where the overhead per
 # point went"): the worker's statistical profiler (distributed.worker.profile, a thread that
-# takes the GIL every 10 ms to sample every thread's stack) cost 15-20 % of a point's CPU time
-# (measured: rigid blades, CPU time of 5 points in one worker against the same runs in a plain
-# process: +21 % with it, +6 % without)
+# takes the GIL every 10 ms to sample every thread's stack) cost up to 15 % of a point's CPU
+# time (measured: rigid blades, CPU time of 5 points in one worker against the same runs in a
+# plain process: +21 % with it, +6 % without; 3-7 points of percent in bench_sweep's runs)
 WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 # progress(event, data): "start" {total, skipped, workers}, "update" {done, failed,

@@ -118,7 +118,7 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
 
 def test_local_workers_run_without_the_statistical_profiler():
     """The local cluster's workers get helicosim.sweep.WORKER_CONFIG: no profiler thread (it
-    took the GIL every 10 ms and cost 15-20 % of a point's CPU time, docs/sweeps.md); the
+    took the GIL every 10 ms and cost up to 15 % of a point's CPU time, docs/sweeps.md); the
     client's own Dask configuration is left as it was."""
     import dask
     import distributed  # noqa: F401  (declares the distributed.* configuration)
