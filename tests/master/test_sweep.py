@@ -84,6 +84,11 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     assert len(table) == 4 and list(table["status"]) == ["converged"] * 4
     assert pd.read_csv(res.csv).shape[0] == 4
     assert (tmp_path / "out" / "plots" / "hub_loads.png").is_file()
+    # each point's CPU time in its worker (the worker process, all threads): positive, and at
+    # most its wall time on the worker's cores (one compute thread; the others mostly wait)
+    assert all(0 < c <= 2 * w for c, w in zip(table["cpu_time"], table["wall_time"]))
+    assert {"load", "build", "cluster", "run", "close", "results", "plots"} <= set(res.timing)
+    assert all(t >= 0 for t in res.timing.values()) and sum(res.timing.values()) <= res.wall_time + 1e-6
     proc = subprocess.run([sys.executable, "-c", DIRECT, json.dumps([p.overrides for p in res.spec.points]),
                            str(FORWARD_RIGID), str(tmp_path), str(FMUS)],
                           capture_output=True, text=True, env=dict(os.environ, **ONE_THREAD), timeout=300)
@@ -111,6 +116,26 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
                        atol=1e-4 * np.abs(cold.hub_loads).max())
 
 
+def test_local_workers_run_without_the_statistical_profiler():
+    """The local cluster's workers get helicosim.sweep.WORKER_CONFIG: no profiler thread (it
+    took the GIL every 10 ms and cost up to 15 % of a point's CPU time, docs/sweeps.md); the
+    client's own Dask configuration is left as it was."""
+    import dask
+    import distributed  # noqa: F401  (declares the distributed.* configuration)
+
+    from helicosim import sweep as sweep_mod
+    before = dask.config.get("distributed.worker.profile.enabled")
+    client, cluster = sweep_mod._start_client(None, 1)
+    try:
+        flags = client.run(lambda dask_worker: ("profile" in dask_worker.periodic_callbacks,
+                                                dask.config.get("distributed.worker.profile.enabled")))
+    finally:
+        client.close()
+        cluster.close()
+    assert len(flags) == 1 and all(tuple(f) == (False, False) for f in flags.values()), flags
+    assert dask.config.get("distributed.worker.profile.enabled") == before
+
+
 def test_warm_start_chains_and_agreement(tmp_path):
     """Warm start along speed: 40 m/s cold, 47 m/s from 40's junction motion, 54.79 m/s from
     the linear extrapolation of 40 and 47; the converged answers agree with the cold ones to
@@ -129,12 +154,51 @@ def test_warm_start_chains_and_agreement(tmp_path):
     b = run_sweep(warm, tmp_path / "warm", workers=1, fmu_dir=FMUS)
     assert a.success and b.success
     assert list(b.table["warm_start_from"]) == [f"{p47.id}+{p40.id}", "", p40.id]
+    # receptance-qn: a warm point also starts from its predecessor's rotor Jacobian
+    assert list(b.table["rotor_jacobian_from"]) == [p47.id, "", p40.id]
+    assert list(a.table["rotor_jacobian_from"]) == ["", "", ""]
     assert b.table["iterations"][1] == a.table["iterations"][1]      # the cold start of the chain
     for i in (0, 2):
         assert b.table["iterations"][i] < a.table["iterations"][i]
         for c in ("Fz", "Mx", "My"):
             ref = a.table[f"hub.{c}.nbrev"][i]
             assert b.table[f"hub.{c}.nbrev"][i] == pytest.approx(ref, rel=1e-4)
+
+
+def test_run_from_a_neighbours_rotor_jacobian(tmp_path, monkeypatch):
+    """helicosim.run(..., rotor_jacobian0=J): receptance-qn takes J (a neighbouring point's
+    RunResult.rotor_jacobian) instead of the rotor FMU's directional derivatives, and
+    converges to the cold run's answer (the coupling tolerance 1e-6 on the junction motion:
+    1e-4 relative on the hub loads, as the warm-start test); a J of the wrong shape is
+    ignored. Counted on the master's side: RotorPeriodic.jacobian, the only caller of
+    fmi2GetDirectionalDerivative."""
+    from helicosim import periodic_fmus
+    calls = []
+    original = periodic_fmus.RotorPeriodic.jacobian
+
+    def counting(self, index):
+        calls.append(len(index))
+        return original(self, index)
+
+    monkeypatch.setattr(periodic_fmus.RotorPeriodic, "jacobian", counting)
+
+    def run(speed, **kw):
+        calls.clear()
+        r = helicosim.run(FORWARD_RIGID, [f"flight.speed={speed}"], mcap=tmp_path / "r.mcap",
+                          fmu_dir=FMUS, **kw)
+        return r, len(calls)
+
+    r40, n40 = run(40.0)
+    assert r40.converged and n40 >= 1 and r40.rotor_jacobian.shape == (calls[0], calls[0])
+    cold, n_cold = run(47.0)
+    warm_x, n_warm_x = run(47.0, junction0=r40.junction)      # the junction motion only
+    warm, n_warm = run(47.0, junction0=r40.junction, rotor_jacobian0=r40.rotor_jacobian)
+    assert cold.converged and warm_x.converged and warm.converged and n_cold >= 1 and n_warm_x >= 1
+    assert n_warm < n_warm_x           # the neighbour's Jacobian replaced the FMU's first one
+    assert warm.rotor_jacobian is not None
+    assert np.allclose(warm.hub_loads, cold.hub_loads, rtol=0, atol=1e-4 * np.abs(cold.hub_loads).max())
+    bad, n_bad = run(47.0, junction0=r40.junction, rotor_jacobian0=np.zeros((2, 2)))
+    assert bad.converged and n_bad >= 1   # the wrong shape: the FMU's own Jacobian
 
 
 def test_failed_point_exits_3_and_resume_redoes_only_it(tmp_path):
