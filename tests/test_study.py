@@ -48,7 +48,7 @@ def check_study(out, sets, verdicts=None):
         assert c["verdict"] in ("holds", "does not hold") and "measure" in c and "hub_loads" in c
     paper = [s for s in sets if not s.endswith("-trimmed")]
     assert claims[0]["value"] == pytest.approx(max(float(r[f"{s}.coupled"]) for r in rows if r["quantity"] in BLADE
-                                                   for s in paper), rel=1e-5)
+                                                   for s in paper), rel=1e-3)   # the CSV's 4 significant digits
     summary = json.loads((out / "study.json").read_text())
     assert all(c["ok"] for c in summary["cases"].values())
     assert summary["tables"]["ok"] and summary["example2"]["ok"]
