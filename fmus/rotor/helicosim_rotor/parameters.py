@@ -185,6 +185,10 @@ KEYS: tuple[Key, ...] = (
         "each cuts the residual below 0.3 of the last, also across coupling iterations (the converged "
         "answer is the same); `fresh`: relinearize at every iteration (pure Newton, quadratic convergence)",
         choices=("reuse", "fresh")),
+    Key("solver.rho_inf", "real", "", 0.9,
+        "transient mode: spectral radius at infinite frequency of the blades' generalized-alpha march "
+        "(1: no numerical damping; lower damps the steps' high frequencies: 0.3 makes the explicit "
+        "coupling of elastic blades stable, docs/interface-inertia.md)", check=between(0.0, 1.0)),
 )
 BY_NAME: dict[str, Key] = {k.path: k for k in KEYS}
 

@@ -285,9 +285,11 @@ class RotorModel:
         return float(lam)
 
     # -- transient --------------------------------------------------------------------
-    def start_transient(self, t0: float = 0.0, rho_inf: float = 0.9, hub: HubMotion | None = None):
+    def start_transient(self, t0: float = 0.0, rho_inf: float | None = None, hub: HubMotion | None = None):
         """Start at rest in the rotating frame, in quasi-static equilibrium at t0
-        (transient_start.py)."""
+        (transient_start.py); rho_inf None: the parameter solver.rho_inf."""
+        if rho_inf is None:
+            rho_inf = float(self.p.get("solver.rho_inf", 0.9))
         z = np.zeros((self.nb, self.blade.ndof))
         lam = self._initial_lambda()
         q = z.copy()
