@@ -248,14 +248,63 @@ def test_as350_class_lateral_divergence_is_the_models_not_the_couplings(fmu_dir,
 
 
 def test_elastic_blades_are_beyond_the_limit(fmu_dir, rotor_fmu):
-    # NOT achieved (docs/interface-inertia.md): elastic blades (4 elements) on the
-    # shaft-only airframe fail within 0.1 s with the instantaneous split, the fuselage's
-    # static start and numerical damping (rho_inf = 0.3); measured: 0.09 s (GS, 64 steps/rev)
+    # With the rotor's default numerical damping (solver.rho_inf = 0.9) elastic blades (4
+    # elements) on the shaft-only airframe fail within 0.1 s with the instantaneous split,
+    # the fuselage's static start and numerical damping (rho_inf = 0.3); measured: 0.09 s
+    # (GS, 64 steps/rev): a blade mode near omega h = 2 (the axial mode at 20/rev) that the
+    # scheme leaves undamped grows with the hub's one-step lag (docs/interface-inertia.md)
     r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", fus={"transient.rho_inf": 0.3},
                          base=["rotor.blade.elements=4"])
     with r, f:
         ok, _ = _stable(r, f, M, h, SPR, "gauss-seidel", 1)
     assert not ok
+
+
+def _rev_ptp(res, spr, rev, cols=(0, 3)):
+    acc = res.junction[1:, 2]
+    return np.array([np.ptp(acc[rev * spr:(rev + 1) * spr, c]) for c in cols])
+
+
+def test_elastic_blades_with_the_rotors_numerical_damping_are_stable(fmu_dir, rotor_fmu):
+    # The rotor's generalized-alpha with rho_inf = 0.3 (solver.rho_inf) damps the blade modes
+    # near omega h = 2 (spectral radius 0.86 a step there, against 0.999 with 0.9), and the
+    # explicit Gauss-Seidel march of elastic blades at 64 steps/rev is stable (the linearized
+    # step map's spectral radius 0.998 at 0.41/rev; 1.26 at 20/rev with 0.9:
+    # bench/bench_transient_linear.py). 2 revolutions (the default 0.9 fails at step 37):
+    # the start-up motion of the hub decays (peak-to-peak junction x and roll acceleration
+    # of the 2nd revolution below 0.9 of the 1st; measured 1.10 -> 0.76 m/s^2, 4.26 -> 0.85
+    # rad/s^2; 12 revolutions in docs/interface-inertia.md)
+    r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", fus={"transient.rho_inf": 0.3},
+                         base=["rotor.blade.elements=4"], sets=["solver.rho_inf=0.3"])
+    with r, f:
+        res = march(r, f, h, 2 * SPR, order="gauss-seidel", inertia=M)
+    assert not res.diverged and res.completed == 2 * SPR, res.message
+    assert np.all(_rev_ptp(res, SPR, 1) < 0.9 * _rev_ptp(res, SPR, 0)), (_rev_ptp(res, SPR, 0), _rev_ptp(res, SPR, 1))
+
+
+@pytest.mark.slow
+def test_elastic_blades_transient_run_matches_the_periodic_answer(fmu_dir, tmp_path, capsys):
+    # cosim run, elastic blades (4 elements), hover-shaft-only, Gauss-Seidel at 64 steps/rev,
+    # solver.rho_inf = 0.3, 6 revolutions: the hub loads of the last revolution against the
+    # periodic partition iteration of the same scenario (receptance quasi-Newton, another
+    # method), relative to the largest periodic force / moment coefficient: within 1e-3
+    # (measured after 12 revolutions: Fz 1.8e-5, Mz 4.4e-4; the shaft's slow yaw/lag motion
+    # at 0.41/rev still rings). Jacobi at the same step diverges (the linearized map: 1.56 a
+    # step at 13/rev), and that run exits 3 (not converged), not 1.
+    sc = tmp_path / "t.toml"
+    sc.write_text(SCENARIO.read_text().replace('"../fmus/', f'"{REPO}/fmus/') + "\n")
+    summ = tmp_path / "t.json"
+    sets = ["rotor.blade.elements=4", "solver.rho_inf=0.3", "coupling.mode=transient",
+            "coupling.interface_inertia=fuselage-instantaneous", "transient.revolutions=6",
+            f"transient.steps_per_rev={SPR}", "transient.compare_periodic=true"]
+    argv = ["run", str(sc), "--fmu-dir", str(fmu_dir), "--mcap", str(tmp_path / "t.mcap"), "--summary", str(summ)]
+    assert main(argv + [a for s in sets for a in ("--set", s)]) == 0, capsys.readouterr()
+    per = json.loads(summ.read_text())["transient"]["periodic"]
+    assert per["converged"]
+    assert max(per["hub_loads_difference"].values()) < 1e-3, per
+    jac = [s for s in sets if s != "transient.compare_periodic=true"] + ["transient.order=jacobi"]
+    assert main(argv + [a for s in jac for a in ("--set", s)]) == 3
+    assert "diverged at step" in capsys.readouterr().err
 
 
 def test_collective_step_event(fmu_dir, tmp_path):

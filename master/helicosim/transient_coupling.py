@@ -24,9 +24,13 @@ from pathlib import Path
 import numpy as np
 from helicosim_fmi import contract
 
+from .errors import FmuError
 from .fmu import Fmu
 
 ORDERS = ("jacobi", "gauss-seidel")
+# what an FMU's failed doStep says when the march itself diverged (helicosim_rotor's
+# TransientStepError, the slaves' non-finite checks)
+DIVERGENCE_MARKS = ("TransientStepError", "diverged", "non-finite")
 
 
 @dataclass
@@ -102,24 +106,33 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
             for s in states:
                 s.save()
         j_it, f_it = j, f
-        for it in range(iterations):
-            if it:
-                for s in states:
-                    s.restore()
-            if order == "jacobi":
-                r_in.set(j_it if it else j)
-                f_in.set(f_it if it else f)
-                rotor.do_step(t, h)
-                fuselage.do_step(t, h)
-                f_new, j_new = r_out.get(), f_out.get()
-            else:
-                r_in.set(j_it if it else j)
-                rotor.do_step(t, h)
-                f_new = r_out.get()
-                f_in.set(f_new)
-                fuselage.do_step(t, h)
-                j_new = f_out.get()
-            j_it, f_it = j_new, f_new
+        try:
+            for it in range(iterations):
+                if it:
+                    for s in states:
+                        s.restore()
+                if order == "jacobi":
+                    r_in.set(j_it if it else j)
+                    f_in.set(f_it if it else f)
+                    rotor.do_step(t, h)
+                    fuselage.do_step(t, h)
+                    f_new, j_new = r_out.get(), f_out.get()
+                else:
+                    r_in.set(j_it if it else j)
+                    rotor.do_step(t, h)
+                    f_new = r_out.get()
+                    f_in.set(f_new)
+                    fuselage.do_step(t, h)
+                    j_new = f_out.get()
+                j_it, f_it = j_new, f_new
+        except FmuError as exc:
+            # the rotor's implicit step fails on a growing motion (its Newton iteration stops
+            # converging, or its response turns non-finite): the march diverged (exit 3)
+            if not any(s in str(exc) for s in DIVERGENCE_MARKS):
+                raise
+            result.diverged = True
+            result.message = f"diverged at step {k + 1} (t = {ts[k + 1]:.6g} s): {exc}"
+            break
         j, f = j_it, f_it
         hub[k + 1] = physical(f, j)
         junc[k + 1] = j.reshape(3, 6)
