@@ -6,7 +6,8 @@ instantaneous inertia on the fuselage and the fuselage's static start, Gauss-Sei
 stable at 16-32 steps/rev (to 64 with the fuselage's numerical damping rho_inf = 0.3) and
 Jacobi at 16-64 with rho_inf = 0.3, on the shaft-only airframe and on the as350-class one
 with a trim controller faster than the model's lateral divergence; elastic blades are
-beyond the limit. Checked against the periodic partition iteration of the same scenario
+beyond the limit with the rotor's default numerical damping and stable at 64 steps/rev
+(Gauss-Seidel) with solver.rho_inf = 0.3. Checked against the periodic partition iteration of the same scenario
 (another method: harmonic balance, no time march). Also: [[transient.events]] control
 steps and ramps, and the second-order convergence of the settled march (slow).
 """
