@@ -21,7 +21,6 @@ import argparse
 import math
 import statistics
 import time
-from pathlib import Path
 
 PARAMS = {"mode": "transient", "flight.theta0": 0.15, "flight.theta1c": 0.2384e-2,
           "flight.theta1s": -0.3316e-2, "flight.theta0_station": 0.75}
@@ -33,8 +32,6 @@ def main(argv=None):
     ap.add_argument("--fmu", action="append", default=[], help="rotor FMU(s) to time instead of building")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
-    from fmpy import read_model_description, simulate_fmu
-
     if not args.fmu:
         from helicosim.build import build_rotor
         args.fmu = [build_rotor(args.fmu_dir)]

@@ -57,8 +57,6 @@ def active_index(harmonics: int, mask: np.ndarray | None) -> np.ndarray:
 
 def probe(fuselage, harmonics: int, mask: np.ndarray | None = None) -> Receptance:
     """H and c of a `periodic_fmus.FuselagePeriodic` (one doStep per active load coefficient)."""
-    import time
-
     shape = (len(contract.HUB_LOADS), 2 * harmonics + 1)
     index = active_index(harmonics, mask)
     t0, calls0 = fuselage.fmu.fmi_time, fuselage.calls
