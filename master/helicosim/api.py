@@ -147,16 +147,16 @@ def _receptance_qn(rotor, fuselage, model: str, omega: float, n: int, mask, log,
         "M": json.dumps(inertia.tolist())})
     used = {} if used is None else used
     m = len(rec.index)
-    given = [np.asarray(jacobian0, dtype=float) if jacobian0 is not None
-             and np.shape(jacobian0) == (m, m) else None]
+    # the caller's Jacobian, taken by the first request only
+    given = [np.asarray(jacobian0, dtype=float)] if np.shape(jacobian0) == (m, m) else []
 
     def rotor_jacobian():
-        J, given[0] = (given[0], None) if given[0] is not None else (rotor.jacobian(rec.index), None)
+        J = given.pop() if given else rotor.jacobian(rec.index)
         if J is not None:
             used["J"] = J
         return J
 
-    if given[0] is not None:
+    if given:
         log.metadata("helicosim.rotor_jacobian0", {"given": "true", "size": str(m)})
     return ReceptanceQN(rec, receptance.inertia_jacobian(inertia, omega, n, rec.index),
                         rotor_jacobian=rotor_jacobian if use_fmu else None)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from helicosim_fmi import contract
+from helicosim_fmi import contract, fourier
 
 # probe amplitudes: a realistic hub load (N, N m), so the junction response is far above
 # round-off; the map is affine, so the amplitude does not change H
@@ -50,9 +50,8 @@ class Receptance:
 
 def active_index(harmonics: int, mask: np.ndarray | None) -> np.ndarray:
     """Flat indices of the exchanged coefficients (all, or the coupling filter's)."""
-    m = 2 * harmonics + 1
-    keep = np.ones(m) if mask is None else np.asarray(mask, dtype=float)
-    return np.flatnonzero(np.tile(keep != 0.0, len(contract.JUNCTION)))
+    keep = np.ones(2 * harmonics + 1) if mask is None else mask
+    return fourier.flat_index(keep, len(contract.JUNCTION))
 
 
 def probe(fuselage, harmonics: int, mask: np.ndarray | None = None) -> Receptance:

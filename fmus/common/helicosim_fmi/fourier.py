@@ -73,6 +73,12 @@ def blade_passage_mask(harmonics: int, blades: int) -> np.ndarray:
     return np.concatenate([[1.0], keep, keep])
 
 
+def flat_index(mask, rows: int) -> np.ndarray:
+    """Flat indices, in a (rows, 2N+1) coefficient array, of the coefficients a mask (2N+1,)
+    keeps (e.g. blade_passage_mask for the six hub loads or junction components)."""
+    return np.flatnonzero(np.tile(np.asarray(mask) != 0, rows))
+
+
 # --------------------------------------------------------------------------- evaluation
 
 def grid(nt: int) -> np.ndarray:

@@ -313,7 +313,7 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
 
     def _passage_columns(self) -> np.ndarray:
         m = self._model
-        return np.flatnonzero(np.tile(fourier.blade_passage_mask(m.N, m.nb) != 0, 6))
+        return fourier.flat_index(fourier.blade_passage_mask(m.N, m.nb), len(contract.HUB_LOADS))
 
     def _rotor_jacobian(self, all_columns: bool = False):
         """The derivative of the last periodic solution on the blade-passage columns (all
