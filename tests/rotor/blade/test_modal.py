@@ -46,3 +46,18 @@ def test_truncated_modes_converge():
     errs = [rel_err(RotorModel(dict(p, **{"rotor.blade.modes": n})).solve_periodic(), full) for n in (3, 6, 10)]
     print("errors", errs)
     assert errs[0] > errs[1] > errs[2]
+
+
+def test_modal_blade_has_the_full_blades_hub_inertia():
+    """The rotor's rigid-body inertia M_rr about the hub (hub_inertia.py) is a property of the
+    blade's mass distribution, which the modal reduction does not change: the same to
+    round-off as the full blade's. The instantaneous inertia is defined for the modal blade
+    too (the transient's inertia split needs it; both used to fail on a modal blade)."""
+    from helicosim_rotor.hub_inertia import effective_inertia, model_inertia
+    p = dict(P, **{"rotor.blade.elements": 2, "solver.steps_per_rev": 8, "solver.harmonics": 3,
+                   "rotor.blade.aero_points": 2})
+    full, red = RotorModel(p), RotorModel(dict(p, **{"rotor.blade.modes": 6}))
+    m_full, m_red = model_inertia(full), model_inertia(red)
+    assert np.abs(m_red - m_full).max() <= 1e-12 * np.abs(m_full).max()
+    inst = effective_inertia(red, None)
+    assert np.all(np.isfinite(inst)) and 0 < inst[0, 0] <= m_red[0, 0]
