@@ -103,28 +103,30 @@ def main(argv=None):
     cases += [(so, "rigid", "fuselage-instantaneous", "gauss-seidel", spr, 0.3) for spr in (16, 32, 64)]
     cases += [(so, "rigid", "fuselage-step", order, 64, 1.0) for order in ("gauss-seidel", "jacobi")]
     if not a.quick:
-        cases += [(hv, "rigid", "fuselage-instantaneous", order, 64, rho) for order, rho in
-                  (("gauss-seidel", 1.0), ("gauss-seidel", 0.3), ("jacobi", 0.3))]
-        cases += [(hv, "rigid", "fuselage-instantaneous", order, spr, rho, "trim2") for order, rho, spr in
+        # as350-class as shipped (0.7 Hz trim on the revolution average), and with the 0.1 Hz
+        # trim it shipped with until December 2026 (the roll divergence, docs/fuselage.md)
+        cases += [(hv, "rigid", "fuselage-instantaneous", order, spr, rho) for order, rho, spr in
                   (("gauss-seidel", 1.0, 64), ("gauss-seidel", 0.3, 32), ("gauss-seidel", 0.3, 64),
-                   ("jacobi", 0.3, 32), ("jacobi", 0.3, 64))]
+                   ("jacobi", 0.3, 16), ("jacobi", 0.3, 32), ("jacobi", 0.3, 64))]
+        cases += [(hv, "rigid", "fuselage-instantaneous", order, 64, rho, "trim0.1") for order, rho in
+                  (("gauss-seidel", 0.3), ("jacobi", 0.3))]
         cases += [(so, "elastic", p, "gauss-seidel", 64, 0.3) for p in ("fuselage-instantaneous", "fuselage-step")]
         cases += [("forward-shaft-only.toml", "rigid", "fuselage-instantaneous", o, 64, 0.3)
                   for o in ("gauss-seidel", "jacobi")]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         fmu_dir = Path(tmp) / "fmus"
-        trim2 = Path(tmp) / "as350-class-trim2.toml"
-        trim2.write_text((REPO / "fmus/fuselage/airframes/as350-class.toml").read_text()
-                         .replace("trim_frequency = 0.1 ", "trim_frequency = 2.0 "))
+        slow_trim = Path(tmp) / "as350-class-trim0.1.toml"
+        slow_trim.write_text((REPO / "fmus/fuselage/airframes/as350-class.toml").read_text()
+                             .replace("trim_frequency = 0.7 ", "trim_frequency = 0.1 "))
         for c in cases:
-            sets = [f"fuselage.airframe={trim2}"] if len(c) > 6 else []
+            sets = [f"fuselage.airframe={slow_trim}"] if len(c) > 6 else []
             revs = a.revs if c[1] == "rigid" else a.elastic_revs
             row = case(fmu_dir, *c[:5], revs, c[5], sets)
-            row["airframe_trim_2Hz"] = bool(sets)
+            row["airframe_trim_0.1Hz"] = bool(sets)
             rows.append(row)
             print(f"{c[0]:26s} {c[1]:7s} {c[2]:23s} {c[3]:12s} {c[4]:4d} rho={c[5]:.1f}"
-                  f"{' trim 2 Hz' if sets else '          '}  {row['outcome']:22s} "
+                  f"{' trim 0.1 Hz' if sets else '            '}  {row['outcome']:22s} "
                   f"p2p {row.get('p2p_first', float('nan')):9.3g} -> {row.get('p2p_last', float('nan')):9.3g}  "
                   f"x{row.get('growth_per_rev') or float('nan'):.3f}/rev  "
                   f"Fz {row.get('Fz_last', float('nan')):9.1f}  wall {row['wall']:6.2f} s  "

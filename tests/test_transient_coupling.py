@@ -203,43 +203,47 @@ def periodic_fz(fmu_dir, tmp_path_factory):
 def _airframe_copy(tmp_path, trim_frequency):
     src = REPO / "fmus" / "fuselage" / "airframes" / "as350-class.toml"
     text = src.read_text()
-    assert "trim_frequency = 0.1 " in text
+    assert "trim_frequency = 0.7 " in text
     dst = tmp_path / "as350-class-trim.toml"
-    dst.write_text(text.replace("trim_frequency = 0.1 ", f"trim_frequency = {trim_frequency} "))
+    dst.write_text(text.replace("trim_frequency = 0.7 ", f"trim_frequency = {trim_frequency} "))
     return dst
 
 
 @pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
-def test_as350_class_with_a_faster_trim_is_stable(order, fmu_dir, rotor_fmu, tmp_path):
-    # The free-free as350-class airframe: the coupled model itself (no gravity, the
-    # 0.1 Hz trim controller as the pilot) has a lateral/roll divergence (below); with the
-    # controller at 2 Hz the explicit march at 64 steps/rev is stable in both orders
-    # (fuselage rho_inf = 0.3) and its mean thrust settles within 1e-4 of the periodic
-    # answer of the same airframe (measured: both 23 914 N to 5 digits in the 6th revolution)
-    af = _airframe_copy(tmp_path, 2.0)
-    sets = [f"fuselage.airframe={af}"]
+def test_as350_class_is_stable(order, fmu_dir, rotor_fmu, tmp_path):
+    # The free-free as350-class airframe as shipped: its trim controller (0.7 Hz, on the
+    # revolution average of the rigid-body coordinates, docs/fuselage.md) holds the
+    # airframe's rigid-body motion, and the explicit march at 64 steps/rev is stable in both
+    # orders (fuselage rho_inf = 0.3); its mean thrust in the 6th revolution is within 3e-4
+    # of the periodic answer (harmonic balance, another method; the controller does not act
+    # on it). Measured 1.1e-4 (GS) and 1.2e-4 (Jacobi): the airframe's heave is still
+    # settling with the controller's poles (about 3 1/s: e^-3 after 6 revolutions).
+    # With 0.1 Hz it rolls away (the slow test below).
     r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", fus={"transient.rho_inf": 0.3},
-                         sets=sets, scenario=REPO / "scenarios" / "hover.toml")
+                         scenario=REPO / "scenarios" / "hover.toml")
     with r, f:
         ok, res = _stable(r, f, M, h, SPR, order, 6)
     assert ok
-    p = helicosim.run(REPO / "scenarios" / "hover.toml", RIGID + sets + ["coupling.max_iterations=60"],
+    p = helicosim.run(REPO / "scenarios" / "hover.toml", RIGID + ["coupling.max_iterations=60"],
                       mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
     assert p.converged
-    assert abs(np.mean(res.hub[1 + 5 * SPR:, 2]) - p.hub_loads[2, 0]) < 1e-4 * p.hub_loads[2, 0]
+    assert abs(np.mean(res.hub[1 + 5 * SPR:, 2]) - p.hub_loads[2, 0]) < 3e-4 * p.hub_loads[2, 0]
 
 
 @pytest.mark.slow
-def test_as350_class_lateral_divergence_is_the_models_not_the_couplings(fmu_dir, rotor_fmu):
-    # With the shipped 0.1 Hz trim the explicit Gauss-Seidel march and the same march with 3
-    # passes per step (FMU-state rollback, nearly implicit coupling) agree: the lateral
-    # velocity and roll rate grow alike (measured 1.6x per revolution, -0.03 -> -0.33 m/s
-    # in 5 revolutions): a property of the coupled equations (a free airframe without
-    # gravity whose "pilot" is slower than the motion), not of the explicit coupling.
-    # 2 revolutions; the junction velocities agree within 2 % of the explicit march's.
+def test_as350_class_lateral_divergence_is_the_models_not_the_couplings(fmu_dir, rotor_fmu, tmp_path):
+    # With a 0.1 Hz trim (the value shipped until December 2026) the explicit Gauss-Seidel
+    # march and the same march with 3 passes per step (FMU-state rollback, nearly implicit
+    # coupling) agree: the lateral velocity and roll rate grow alike (measured 1.6x per
+    # revolution, -0.03 -> -0.33 m/s in 5 revolutions): a property of the coupled equations
+    # (the thrust's follower tilt without the preload's load stiffness is a negative roll
+    # stiffness, docs/fuselage.md, which a 0.1 Hz "pilot" cannot hold), not of the explicit
+    # coupling. 2 revolutions; the junction velocities agree within 2 % of the explicit march's.
     out = []
+    sets = [f"fuselage.airframe={_airframe_copy(tmp_path, 0.1)}"]
     for passes in (1, 3):
-        r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", scenario=REPO / "scenarios" / "hover.toml")
+        r, f, M, h = coupled(fmu_dir, rotor_fmu, "fuselage-instantaneous", sets=sets,
+                             scenario=REPO / "scenarios" / "hover.toml")
         with r, f:
             res = march(r, f, h, 2 * SPR, order="gauss-seidel", inertia=M, iterations=passes)
         assert not res.diverged

@@ -1,6 +1,7 @@
 """The periodic (harmonic-by-harmonic) answer equals the transient steady state
 (issue 2 section 3; issue 4 "Time domain")."""
 import numpy as np
+import pytest
 
 from fuselage_paths import AIRFRAMES
 from helicosim_fuselage import FuselageModel, load_airframe, parse_airframe
@@ -22,7 +23,7 @@ def hub_load_series(nh, seed=3):
     return fourier.join(fm, fc.T, fs.T)     # (6, 2N+1)
 
 
-def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0):
+def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0, start="rest"):
     loads = hub_load_series(nh)
     per = PeriodicSolver(model, OMEGA, nh)
     disp = per.solve(loads)
@@ -31,7 +32,8 @@ def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0):
     integ = NewmarkIntegrator(model, rho_inf)
     period = 2 * np.pi / OMEGA
     h = period / steps_per_rev
-    integ.start(model.B @ fourier.evaluate(loads, 0.0))
+    f0 = model.B @ fourier.evaluate(loads, 0.0)
+    integ.start_static(f0) if start == "static" else integ.start(f0)
     err_u, err_a, amp_u, amp_a = 0.0, 0.0, 0.0, 0.0
     nsteps = revs * steps_per_rev
     for i in range(1, nsteps + 1):
@@ -124,7 +126,7 @@ def test_as350_periodic_equals_transient_steady_state():
     to 2 Hz so the transient settles in a short run (the equality holds for any value).
     Slowest decay: zeta w_1 = 0.02 x 107.8 = 2.2 1/s; 30 revolutions = 4.7 s -> e^-10."""
     text = (AIRFRAMES / "as350-class.toml").read_text().replace(
-        "trim_frequency = 0.1", "trim_frequency = 2.0")
+        "trim_frequency = 0.7", "trim_frequency = 2.0")
     model = FuselageModel(parse_airframe(text))
     eu, ea = transient_vs_periodic(model, revs=30, steps_per_rev=400)
     # time-step error as in the shaft-only test (modes at 17-30 Hz, 6/rev forcing)
@@ -184,3 +186,77 @@ def test_static_start_holds_a_constant_load():
         else:
             dz = (model.out_rows @ integ.u)[2]
             assert abs(dz - 2.4e4 * (1 / 8.8e8 + 1 / 5.0e7)) < 1e-6 * abs(dz), dz
+
+
+# --------------------------------------------------------------------------------------
+# The trim controller on the revolution average (model.py): out of every rotor harmonic
+
+
+def _windowed(text):
+    model = FuselageModel(parse_airframe(text))
+    model.set_trim_period(2 * np.pi / OMEGA)        # as the FMU does from its omega
+    return model
+
+
+def test_revolution_average_leaves_every_harmonic_free_free():
+    """With the revolution average the periodic receptance at n Omega is the free airframe's
+    own, (K - w^2 M + i w C_total)^-1, without any controller term: checked against a dense
+    direct solve of the assembled matrices (another method than the sparse LU + Woodbury
+    update of the model), and the same for two trim frequencies 35x apart. Tolerance 1e-9:
+    round-off of the two solves on a condition number of about 1e5."""
+    text = (AIRFRAMES / "as350-class.toml").read_text()
+    slow = _windowed(text.replace("trim_frequency = 0.7", "trim_frequency = 0.02"))
+    fast = _windowed(text)
+    m = fast
+    U, d = m.damping_lowrank()
+    for n in (1, 3, 6):
+        w = n * OMEGA
+        assert m.trim_transfer(w) is None
+        a = (m.K - w**2 * m.inertia() + 1j * w * m.C).toarray() + 1j * w * (U * d) @ U.T
+        want = m.out_rows.toarray() @ np.linalg.solve(a, m.B.toarray() if hasattr(m.B, "toarray") else m.B)
+        got = m.receptance(w)
+        scale = np.abs(want).max()
+        assert np.abs(got - want).max() <= 1e-9 * scale
+        assert np.abs(slow.receptance(w) - got).max() <= 1e-12 * scale
+    # between the harmonics the controller is there, and it is the averaged one
+    w = 1.5 * OMEGA
+    kp, kd, ki = m.trim_gains
+    T = 2 * np.pi / OMEGA
+    assert m.trim_transfer(w) == pytest.approx((kp + 1j * w * kd + ki / (1j * w))
+                                               * (1 - np.exp(-1j * w * T)) / (1j * w * T), rel=1e-14)
+
+
+def test_windowed_trim_transient_settles_on_the_free_free_periodic_answer():
+    """The free-free pair and the as350-class airframe with the averaged controller at
+    0.7 Hz: the transient's steady state is the periodic answer (harmonics free-free, mean
+    inertia relief). Settling: the controller's poles decay at about 4 1/s with the average's
+    lag, the airframe's slowest mode at 2.2 1/s (as350, zeta w_1); 40 revolutions = 6.2 s ->
+    e^-13. Started in static equilibrium with the first load (the FMU's default start): from
+    rest the mean load would push the free body metres away before the integral catches up.
+    Tolerances as the tests above (the average-acceleration scheme's (w h)^2 / 12)."""
+    model = _windowed(FREE_PAIR.format(trim=0.7))
+    eu, ea = transient_vs_periodic(model, revs=40, steps_per_rev=400, start="static")
+    assert eu < 3e-3 and ea < 3e-3
+    model = _windowed((AIRFRAMES / "as350-class.toml").read_text())
+    eu, ea = transient_vs_periodic(model, revs=40, steps_per_rev=400, start="static")
+    assert eu < 5e-3 and ea < 5e-3
+
+
+def test_windowed_trim_state_round_trips():
+    """get_state / set_state carry the controller's history: a march restored mid-way repeats
+    the same steps bitwise."""
+    model = _windowed(FREE_PAIR.format(trim=0.7))
+    loads = hub_load_series(6)
+    h = 2 * np.pi / OMEGA / 32
+    it = NewmarkIntegrator(model, 0.3)
+    for i in range(40):
+        it.step(model.B @ fourier.evaluate(loads, OMEGA * i * h), h, start="static")
+    saved = it.get_state()
+    ref = []
+    for i in range(40, 60):
+        it.step(model.B @ fourier.evaluate(loads, OMEGA * i * h), h)
+        ref.append(it.u.copy())
+    it.set_state(saved)
+    for k, i in enumerate(range(40, 60)):
+        it.step(model.B @ fourier.evaluate(loads, OMEGA * i * h), h)
+        np.testing.assert_array_equal(it.u, ref[k])

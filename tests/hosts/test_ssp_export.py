@@ -21,8 +21,8 @@ Checks and tolerances:
   coupling.mode = "transient", jacobi, 16 steps/rev): 1e-9 relative (libcosim 1e-6: its
   step is rounded to the nanosecond). The same FMUs, parameters and Jacobi exchange must give the same numbers up to
   round-off; this checks that the SSP carries every parameter and connection.
-The as350-class airframe is not stable in transient mode yet (docs/interface-inertia.md):
-its test is an expected failure.
+The same for the free-free as350-class airframe (scenarios/hover-rigid.toml with the rigid
+blade): libcosimpy and the fmpy script, with the same tolerances.
 """
 from __future__ import annotations
 
@@ -55,22 +55,42 @@ def _last_rev(fz, spr):
     return float(last.mean()), float(2 * abs(np.fft.rfft(last)[3]) / spr)
 
 
-@pytest.fixture(scope="module")
-def shaft(fmu_dir, tmp_path_factory):
+_SYSTEMS: dict = {}
+
+
+def _system(scenario, fmu_dir, tmp_path_factory):
+    """The exported system of `scenario` (rigid blades, TRANSIENT), its periodic answer and
+    helicosim's own Jacobi march of it; built once per module."""
+    if scenario in _SYSTEMS:
+        return _SYSTEMS[scenario]
     from helicosim import run
     from helicosim.ssp_export import export, read_export_info
     out = tmp_path_factory.mktemp("export")
-    ssp = export(SHAFT, out, RIGID + TRANSIENT, fmu_dir=fmu_dir)
-    periodic = run(SHAFT, RIGID, mcap=out / "p.mcap", fmu_dir=fmu_dir)
+    ssp = export(scenario, out, RIGID + TRANSIENT, fmu_dir=fmu_dir)
+    periodic = run(scenario, RIGID, mcap=out / "p.mcap", fmu_dir=fmu_dir)
     assert periodic.converged
-    march = run(SHAFT, RIGID + TRANSIENT + ["coupling.mode=transient",
-                                            "coupling.interface_inertia=fuselage-instantaneous"],
+    march = run(scenario, RIGID + TRANSIENT + ["coupling.mode=transient",
+                                               "coupling.interface_inertia=fuselage-instantaneous"],
                 mcap=out / "t.mcap", fmu_dir=fmu_dir)
     assert march.converged
     spr = 16
     fz_march = march.coupling.transient.hub[:, 2]
-    return {"ssp": ssp, "info": read_export_info(ssp), "periodic": _fz(periodic.hub_loads),
-            "march": _last_rev(fz_march[1:], spr)}
+    _SYSTEMS[scenario] = {"ssp": ssp, "info": read_export_info(ssp), "periodic": _fz(periodic.hub_loads),
+                          "march": _last_rev(fz_march[1:], spr)}
+    return _SYSTEMS[scenario]
+
+
+@pytest.fixture(scope="module")
+def shaft(fmu_dir, tmp_path_factory):
+    return _system(SHAFT, fmu_dir, tmp_path_factory)
+
+
+@pytest.fixture(scope="module", params=[SHAFT, AS350], ids=["shaft-only", "as350-class"])
+def system(request, fmu_dir, tmp_path_factory):
+    """Both airframes of issue 10's verification: the grounded shaft-only and the free-free
+    as350-class (whose transient needs the revolution-averaged trim controller,
+    docs/fuselage.md)."""
+    return _system(request.param, fmu_dir, tmp_path_factory)
 
 
 def _physical_fz(hub, acc, info):
@@ -125,7 +145,8 @@ def test_export_holds_the_system(shaft):
     assert len(info["notes"]) == 1 and "interface_inertia" in info["notes"][0]
 
 
-def test_libcosim_runs_the_exported_system(shaft):
+def test_libcosim_runs_the_exported_system(system):
+    shaft = system
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
     info = shaft["info"]
@@ -147,7 +168,8 @@ def test_libcosim_runs_the_exported_system(shaft):
     _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft, rel=1e-6)
 
 
-def test_fmpy_script_runs_the_exported_system(shaft, tmp_path):
+def test_fmpy_script_runs_the_exported_system(system, tmp_path):
+    shaft = system
     # examples/fmpy_cosim.py as a user runs it (a fresh process), and its run() in-process
     csv = tmp_path / "out.csv"
     proc = subprocess.run([sys.executable, str(REPO / "examples" / "fmpy_cosim.py"), str(shaft["ssp"]),
@@ -180,23 +202,6 @@ def test_ecospy_runs_the_exported_system(shaft):
     sim.terminate()
     sim.free()
     _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(reason="the as350-class airframe is not stable in transient mode yet "
-                          "(docs/interface-inertia.md; branch `transient`): after 5 revolutions the "
-                          "free-free airframe drifts and the mean Fz is ~21 % below the periodic answer",
-                   strict=False)
-def test_as350_exported_system_matches_periodic(fmu_dir, tmp_path):
-    from fmpy_cosim import last_revolution_fz, run as fmpy_run
-
-    from helicosim import run
-    from helicosim.ssp_export import export, read_export_info
-    ssp = export(AS350, tmp_path, RIGID + TRANSIENT, fmu_dir=fmu_dir)
-    periodic = run(AS350, RIGID, mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
-    p_mean, _ = _fz(periodic.hub_loads)
-    mean, _ = last_revolution_fz(fmpy_run(ssp), read_export_info(ssp))
-    assert abs(mean - p_mean) <= 0.01 * abs(p_mean), (mean, p_mean)
 
 
 def test_export_bad_input_exits_2(tmp_path, capsys):

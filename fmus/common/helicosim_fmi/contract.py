@@ -80,7 +80,8 @@ STATION_RE = re.compile(r"^station\.([A-Za-z_][A-Za-z0-9_]*)\.")
 # The fuselage's parameters (name -> FMI type, meaning); set by the master.
 FUSELAGE_PARAMETERS = {
     "mode": ("String", "periodic | transient"),
-    "omega": ("Real", "fundamental frequency of the periodic exchange [rad/s]"),
+    "omega": ("Real", "rotor speed [rad/s]: the fundamental of the periodic exchange; on a free-free "
+                      "airframe also the one-revolution window of the trim controller"),
     "harmonics": ("Integer", f"harmonics used (<= {H_MAX})"),
 }
 

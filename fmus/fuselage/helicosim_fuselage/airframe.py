@@ -37,6 +37,11 @@ from .fmi import InputError, toml_input
 
 GROUND = "ground"                       # reserved node name: the fixed ground
 DOF_NAMES = ("x", "y", "z", "rx", "ry", "rz")
+# Hz: bandwidth of the free-free trim controller (model.py), transient only (its revolution
+# average keeps it out of every rotor harmonic). With the revolution-average lag, the
+# as350-class airframe's closed loop is stable for 0.5-0.9 Hz at 386 rpm; 0.7 Hz also
+# overcomes the roll instability of the thrust's follower tilt (docs/fuselage.md).
+TRIM_FREQUENCY = 0.7
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")   # FMI-safe station names
 _NODE_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_\-]*$")
 
@@ -139,7 +144,7 @@ class Airframe:
     junction: int
     stations: dict[str, int]
     mass_matrix: str = "consistent"     # "consistent" | "lumped" (beams and trusses)
-    trim_frequency: float = 0.1         # Hz, free-free transient trim (see model.py)
+    trim_frequency: float = TRIM_FREQUENCY  # Hz, free-free transient trim (see model.py)
     materials: dict[str, Material] = field(default_factory=dict)
     sections: dict[str, Section] = field(default_factory=dict)
     beams: list[Beam] = field(default_factory=list)
@@ -302,7 +307,7 @@ def read_head(r: _Reader, data: dict, file: str) -> dict:
             "description": r.string(head.get("description", ""), "airframe.description"),
             "mass_matrix": r.string(head.get("mass_matrix", "consistent"), "airframe.mass_matrix",
                                     ("consistent", "lumped")),
-            "trim_frequency": r.real(head.get("trim_frequency", 0.1), "airframe.trim_frequency",
+            "trim_frequency": r.real(head.get("trim_frequency", TRIM_FREQUENCY), "airframe.trim_frequency",
                                      positive=True)}
 
 

@@ -158,6 +158,16 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             if self._integrator is not None:
                 self._integrator._solvers.clear()
 
+    def _apply_trim_period(self):
+        # the free-free trim controller averages over one rotor revolution (model.py), so
+        # that it acts on no rotor harmonic; its window follows the rotor speed
+        period = 2.0 * np.pi / self.omega if self.model.free_free else None
+        if self.model.trim_period != period:
+            self.model.set_trim_period(period)
+            self._periodic = None
+            if self._integrator is not None:
+                self._integrator._solvers.clear()
+
     def _register_array(self, name, slot, idx, causality, description):
         def getter(slot=slot, idx=idx):
             return float(self._s[slot][idx])
@@ -186,8 +196,10 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             self._fail(f"parameter mode must be 'periodic' or 'transient', got {self.mode!r}")
         if not 0 <= self.harmonics <= H_MAX:
             self._fail(f"parameter harmonics must be in 0..{H_MAX}, got {self.harmonics}")
-        if self.mode == "periodic" and not (np.isfinite(self.omega) and self.omega > 0):
-            self._fail(f"parameter omega must be > 0 in periodic mode, got {self.omega}")
+        if ((self.mode == "periodic" or self.model.free_free)
+                and not (np.isfinite(self.omega) and self.omega > 0)):
+            self._fail(f"parameter omega must be > 0 (the rotor speed: the periodic fundamental and "
+                       f"the free-free trim controller's one-revolution window), got {self.omega}")
         if self.transient_start not in contract.FUSELAGE_TRANSIENT_STARTS:
             self._fail(f"parameter {contract.FUSELAGE_TRANSIENT_START} must be one of "
                        f"{', '.join(contract.FUSELAGE_TRANSIENT_STARTS)}, got {self.transient_start!r}")
@@ -200,6 +212,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         # (slave_state.GuardedStep.do_step: errors are logged, the step fails, nothing raises)
         self._check_parameters()
         self._apply_junction_mass()
+        self._apply_trim_period()
         if self.mode == "periodic":
             self._step_periodic(current_time + step_size)
         else:

@@ -15,13 +15,19 @@ Free-free airframes (no supports, no springs to ground) have six rigid-body mode
   balanced by gravity and trim (the paper solves no coupled trim); the mean deflection
   is the elastic part in mean axes, K u = F - M R R^T F with R^T M u = 0.
 - harmonics n >= 1 and the transient: the rigid-body modes respond freely, except for a
-  slow "trim" controller on the rigid-body coordinates q = R^T M u,
-  f_trim = -M R (k_p q + k_d q' + k_i int q dt), with a triple pole at the airframe's
-  `trim_frequency` (default 0.1 Hz; stands for the pilot holding the trimmed flight).
-  Its integral action makes the transient's steady mean equal to the inertia-relief
-  answer, and the periodic solver includes the same controller in every harmonic, so
-  the periodic answer is exactly the transient steady state. At 1/rev (40 rad/s) the
-  controller changes the rigid-body response by (2 pi 0.1 / 40)^2 = 2.5e-4.
+  slow "trim" controller on the rigid-body coordinates q = R^T M u, with a triple pole at
+  the airframe's `trim_frequency` (stands for the pilot holding the trimmed flight),
+      f_trim = -M R (k_p qb + k_d qb' + k_i int qb dt),  qb(t) = (1/T) int_{t-T}^t q dt,
+  acting on qb, the rigid-body coordinates averaged over one rotor revolution T = 2 pi /
+  Omega (`set_trim_period`; the fuselage FMU sets it from its `omega`). Its integral action
+  makes the transient's steady mean equal to the inertia-relief answer. The revolution
+  average W(iw) = (1 - e^{-iwT}) / (iwT) is zero at every rotor harmonic n Omega, so the
+  controller does not act on the periodic response at all: the harmonics n >= 1 are those
+  of the free-free airframe, whatever `trim_frequency` (a controller on q itself adds its
+  derivative gain 3 w_c as rigid-body damping at every harmonic: with 0.1 Hz, 1.6 % of
+  the inertia force at 3/rev, which moved the as350-class station vibration by up to 8 %).
+  Without a period (None), the controller acts on q directly, C(iw) = k_p + i w k_d +
+  k_i / (i w), in every harmonic.
 """
 from __future__ import annotations
 
@@ -179,6 +185,7 @@ class FuselageModel:
             self.R = np.linalg.solve(lo, r.T).T
             wt = 2 * math.pi * af.trim_frequency
             self.trim_gains = (3 * wt**2, 3 * wt, wt**3)     # k_p, k_d, k_i: triple pole at -wt
+        self.trim_period = None               # s: the revolution average of the trim controller
         self._modal_lowrank = None
         self._static_solver = None
         self.M_junction = sp.csc_matrix((self.n, self.n))     # lumped junction mass (set_junction_mass)
@@ -391,6 +398,30 @@ class FuselageModel:
         """(U, d): the rank-N part M Phi diag(d) Phi^T M of modal damping, or None."""
         return self._modal_lowrank
 
+    def set_trim_period(self, period: float | None) -> None:
+        """The window T [s] of the trim controller's revolution average (one rotor
+        revolution, 2 pi / Omega), or None: the controller acts on the rigid-body
+        coordinates themselves (see the module docstring)."""
+        if period is not None and not (np.isfinite(period) and period > 0):
+            raise ValueError(f"the trim period must be > 0, got {period}")
+        self.trim_period = None if period is None else float(period)
+
+    def trim_transfer(self, w: float) -> complex | None:
+        """The trim controller's gain at circular frequency w > 0 (the coefficient of the
+        rank-6 term M R s R^T M of the dynamic stiffness), or None where it is zero: on a
+        grounded airframe, and with the revolution average at every multiple of 2 pi / T,
+        where W(iw) = (1 - e^{-iwT}) / (iwT) vanishes exactly."""
+        if not self.free_free:
+            return None
+        kp, kd, ki = self.trim_gains
+        c = kp + 1j * w * kd + ki / (1j * w)
+        if self.trim_period is None:
+            return c
+        x = w * self.trim_period / (2 * np.pi)
+        if abs(x - round(x)) < 1e-9 and round(x) != 0:
+            return None
+        return c * (1 - np.exp(-1j * w * self.trim_period)) / (1j * w * self.trim_period)
+
     def lowrank_terms(self, s_trim: complex | float | None, s_modal_factor: complex | float):
         """U and S of the rank-r terms: trim (free-free) with coefficient s_trim on M R,
         and modal damping with s_modal_factor * 2 zeta omega_i on M Phi."""
@@ -430,11 +461,7 @@ class FuselageModel:
         if w == 0:
             return self.static_solver()
         a = (self.K - w**2 * self.inertia() + 1j * w * self.C).tocsc()
-        s_trim = None
-        if self.free_free:
-            kp, kd, ki = self.trim_gains
-            s_trim = kp + 1j * w * kd + ki / (1j * w)
-        u, s = self.lowrank_terms(s_trim, 1j * w)
+        u, s = self.lowrank_terms(self.trim_transfer(w), 1j * w)
         try:
             return LowRankSolver(a, u, s)
         except SingularError:

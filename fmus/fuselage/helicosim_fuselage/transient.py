@@ -16,8 +16,16 @@ the average-acceleration scheme (p = a). The effective matrix K + g1 M + g2 C (+
 rank-r trim and modal-damping terms, see model.py), g1 = 1 / (beta h^2 c), g2 = gamma /
 (beta h), c = (1 - alpha_f) / (1 - alpha_m), is factorized once per step size and reused.
 
-The free-free trim controller f = -M R (k_p q + k_d q' + k_i z), q = R^T M u, z' = q,
-is integrated with the trapezoidal rule.
+The free-free trim controller (model.py) acts on the rigid-body coordinates q = R^T M u
+averaged over one rotor revolution T (the model's trim_period): f = -M R (k_p qb + k_d qb'
++ k_i z), qb the trapezoidal average of the piecewise-linear history of q over [t - T, t]
+(q held at its first value before the start), qb' = (q(t) - q(t - T)) / T, z' = qb by
+the trapezoidal rule. It is applied explicitly, from the state at the step's start: a
+controller of 0.1-1 Hz lags the step by h/T = 1/16-1/64 of a revolution, and the average
+of a T-periodic history over exactly T carries none of its harmonics, so the steady state
+is the periodic answer (its harmonics free-free, its mean inertia relief) whatever the
+step. Without a trim_period the controller acts on q itself and is implicit (in the
+effective matrix, its integral by the trapezoidal rule), the periodic solver's C(iw).
 """
 from __future__ import annotations
 
@@ -39,6 +47,9 @@ class NewmarkIntegrator:
         self.a = np.zeros(n)
         self.p = np.zeros(n)
         self.z = np.zeros(6)
+        self.t = 0.0
+        self.hist_t = np.zeros(0)             # the rigid-body coordinates' history (windowed trim)
+        self.hist_q = np.zeros((0, 6))
         self.started = False
         self._solvers: dict[float, LowRankSolver] = {}
         self._mass_solver = None
@@ -51,12 +62,54 @@ class NewmarkIntegrator:
 
     # state handling (copies, for FMU get/set state)
     def get_state(self):
-        return (self.u.copy(), self.v.copy(), self.a.copy(), self.z.copy(), self.started, self.p.copy())
+        return (self.u.copy(), self.v.copy(), self.a.copy(), self.z.copy(), self.started, self.p.copy(),
+                self.t, self.hist_t.copy(), self.hist_q.copy())
 
     def set_state(self, state):
         u, v, a, z, started = state[:5]
         self.u, self.v, self.a, self.z, self.started = u.copy(), v.copy(), a.copy(), z.copy(), started
         self.p = state[5].copy() if len(state) > 5 else a.copy()
+        if len(state) > 8:
+            self.t, self.hist_t, self.hist_q = state[6], state[7].copy(), state[8].copy()
+
+    # the trim controller
+    def _windowed(self) -> bool:
+        return self.model.free_free and self.model.trim_period is not None
+
+    def _implicit_trim(self) -> bool:
+        return self.model.free_free and self.model.trim_period is None
+
+    def _record(self):
+        """Append the current rigid-body coordinates to the history, dropping what lies
+        before the window (all but the last sample older than t - T)."""
+        m = self.model
+        q = m.R.T @ (m.M @ self.u)
+        self.hist_t = np.append(self.hist_t, self.t)
+        self.hist_q = np.vstack([self.hist_q, q[None]])
+        old = np.flatnonzero(self.hist_t <= self.t - m.trim_period)
+        if old.size > 1:
+            self.hist_t, self.hist_q = self.hist_t[old[-1]:], self.hist_q[old[-1]:]
+
+    def _window(self):
+        """(qb, qb'): the revolution average of q and its derivative at the current time."""
+        T = self.model.trim_period
+        ts, qs = self.hist_t, self.hist_q
+        a = self.t - T
+        if ts[0] >= a:                       # before the start: q held at its first value
+            ts, qs = np.r_[a, ts], np.vstack([qs[:1], qs])
+        else:                                # interpolate q(t - T) inside the first segment
+            w = (a - ts[0]) / (ts[1] - ts[0])
+            ts, qs = np.r_[a, ts[1:]], np.vstack([(1 - w) * qs[:1] + w * qs[1:2], qs[1:]])
+        dt = np.diff(ts)[:, None]
+        qb = np.sum(0.5 * dt * (qs[1:] + qs[:-1]), 0) / T
+        return qb, (qs[-1] - qs[0]) / T
+
+    def _trim_force(self) -> np.ndarray:
+        """The windowed controller's load at the current state, -M R (k_p qb + k_d qb' + k_i z)."""
+        m = self.model
+        kp, kd, ki = m.trim_gains
+        qb, qbd = self._window()
+        return -(m.M @ (m.R @ (kp * qb + kd * qbd + ki * self.z)))
 
     def _gains(self, h: float):
         """(g1, g2): u+ = u~ + (1/g1) a+, v+ = v~ + (g2/g1) a+ (the average-acceleration
@@ -74,7 +127,7 @@ class NewmarkIntegrator:
             g1, g2 = self._gains(h)
             a = (m.K + g1 * m.inertia() + g2 * m.C).tocsc()
             s_trim = None
-            if m.free_free:
+            if self._implicit_trim():
                 kp, kd, ki = m.trim_gains
                 s_trim = kp + g2 * kd + 0.5 * h * ki
             u, s = m.lowrank_terms(s_trim, g2)
@@ -85,7 +138,9 @@ class NewmarkIntegrator:
         """C v + K u + trim + modal damping (everything but inertia), reduced DOFs."""
         m = self.model
         f = m.C @ v + m.K @ u
-        if m.free_free:
+        if self._windowed():
+            f = f - self._trim_force()
+        elif m.free_free:
             kp, kd, ki = m.trim_gains
             mr = m.M @ m.R
             f = f + mr @ (kp * (m.R.T @ (m.M @ u)) + kd * (m.R.T @ (m.M @ v)) + ki * self.z)
@@ -98,6 +153,8 @@ class NewmarkIntegrator:
         """Initial acceleration from equilibrium M a0 = f - (C v + K u) on the DOFs that
         carry mass (massless DOFs have no acceleration of their own)."""
         m = self.model
+        if self._windowed() and not self.hist_t.size:
+            self._record()                   # the history starts here
         r = f - self._internal_force(self.u, self.v)
         mi = m.inertia()
         md = np.abs(mi.diagonal()) > 0
@@ -127,21 +184,44 @@ class NewmarkIntegrator:
             self.z = (m.R.T @ f) / m.trim_gains[2]
         self.start(f)
 
+    def _begin(self, f, start):
+        if start == "static":
+            self.start_static(f)
+        else:
+            self.start(f)
+
     def step(self, f: np.ndarray, h: float, start: str = "rest"):
         """Advance by h with the load f held over the step (equilibrium at t + h). The
         first step starts at rest (start = "rest") or in static equilibrium with f
         ("static", start_static)."""
         if not self.started:
-            if start == "static":
-                self.start_static(f)
+            if self._windowed():             # the history starts with the initial state
+                self.hist_t, self.hist_q = np.zeros(0), np.zeros((0, 6))
+                if start == "static":
+                    self.u = self.model.static(f)
+            self._begin(f, start)
+        if self._windowed():
+            # explicit controller: its load from the state at the step's start, held
+            qb0, _ = self._window()
+            fc = f + self._trim_force()
+            if self.rho_inf != 1.0:
+                self._step_alpha(fc, h)
             else:
-                self.start(f)
+                self._step_newmark(fc, h)
+            self.t += h
+            self._record()
+            qb1, _ = self._window()
+            self.z = self.z + 0.5 * h * (qb0 + qb1)
+            return
         if self.rho_inf != 1.0:
             return self._step_alpha(f, h)
+        return self._step_newmark(f, h)
+
+    def _step_newmark(self, f: np.ndarray, h: float):
         m = self.model
         u, v, a = self.u, self.v, self.a
         rhs = f + m.inertia() @ ((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
-        if m.free_free:
+        if self._implicit_trim():
             kp, kd, ki = m.trim_gains
             mr = m.M @ m.R
             q = m.R.T @ (m.M @ u)
@@ -152,7 +232,7 @@ class NewmarkIntegrator:
         un = self._solver(h).solve(rhs)
         vn = (2.0 / h) * (un - u) - v
         an = (4.0 / h**2) * (un - u) - (4.0 / h) * v - a
-        if m.free_free:
+        if self._implicit_trim():
             self.z = self.z + 0.5 * h * (m.R.T @ (m.M @ u) + m.R.T @ (m.M @ un))
         self.u, self.v, self.a, self.p = un, vn, an, an
 
@@ -169,7 +249,7 @@ class NewmarkIntegrator:
         g1, g2 = self._gains(h)
         w = g2 * ut - vt                                  # v+ = g2 u+ - w
         rhs = f + m.inertia() @ (g1 * ut) + m.C @ w
-        if m.free_free:
+        if self._implicit_trim():
             kp, kd, ki = m.trim_gains
             mr = m.M @ m.R
             q = m.R.T @ (m.M @ u)
@@ -181,6 +261,6 @@ class NewmarkIntegrator:
         an = g1 * (un - ut)
         vn = g2 * un - w
         pn = p0 + (1 - af) / (1 - am) * an
-        if m.free_free:
+        if self._implicit_trim():
             self.z = self.z + 0.5 * h * (m.R.T @ (m.M @ u) + m.R.T @ (m.M @ un))
         self.u, self.v, self.a, self.p = un, vn, an, pn
