@@ -186,7 +186,8 @@ def test_fmpy_script_runs_the_exported_system(system, tmp_path):
     _assert_matches(_last_rev(_physical_fz(hub, acc, info)[1:], info["steps_per_rev"]), shaft)
 
 
-def test_ecospy_runs_the_exported_system(shaft):
+def test_ecospy_runs_the_exported_system(system):
+    shaft = system
     try:
         from ecospy.EcosSimulation import EcosSimulation
     except Exception as exc:   # ecospy needs Debian's libtbb12
