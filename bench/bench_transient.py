@@ -103,7 +103,7 @@ def main(argv=None):
     cases += [(so, "rigid", "fuselage-instantaneous", "gauss-seidel", spr, 0.3) for spr in (16, 32, 64)]
     cases += [(so, "rigid", "fuselage-step", order, 64, 1.0) for order in ("gauss-seidel", "jacobi")]
     if not a.quick:
-        # as350-class as shipped (0.7 Hz trim on the revolution average), and with the 0.1 Hz
+        # as350-class as shipped (0.3 Hz trim on the revolution average, the preload stiffness), and with the 0.1 Hz
         # trim it shipped with until December 2026 (the roll divergence, docs/fuselage.md)
         cases += [(hv, "rigid", "fuselage-instantaneous", order, spr, rho) for order, rho, spr in
                   (("gauss-seidel", 1.0, 64), ("gauss-seidel", 0.3, 32), ("gauss-seidel", 0.3, 64),
@@ -118,7 +118,7 @@ def main(argv=None):
         fmu_dir = Path(tmp) / "fmus"
         slow_trim = Path(tmp) / "as350-class-trim0.1.toml"
         slow_trim.write_text((REPO / "fmus/fuselage/airframes/as350-class.toml").read_text()
-                             .replace("trim_frequency = 0.7 ", "trim_frequency = 0.1 "))
+                             .replace("trim_frequency = 0.3 ", "trim_frequency = 0.1 "))
         for c in cases:
             sets = [f"fuselage.airframe={slow_trim}"] if len(c) > 6 else []
             revs = a.revs if c[1] == "rigid" else a.elastic_revs

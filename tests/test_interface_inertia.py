@@ -123,8 +123,9 @@ def test_periodic_answer_does_not_depend_on_where_the_inertia_sits(path, overrid
     # the same coupled equations: both converged to coupling.tolerance = 1e-12 with the
     # rotor's Newton tolerance 1e-13 (the default 1e-10 bounds the coupled answer's
     # precision to about 3e-9, measured; with the split the map has eigenvalues near 1 and
-    # at 1e-11 the answers still differed by 2.4e-7), the answers agree to 1e-9 of each quantity's
-    # scale
+    # at 1e-11 the answers still differed by 2.4e-7), the answers agree to 5e-9 of each quantity's
+    # scale (1e-9 measured before the free-free airframe carried the preload's load stiffness,
+    # which makes its periodic map affine only for a given mean load: 1.5e-9 measured since)
     runs = {}
     for where in ("rotor", "fuselage"):
         runs[where] = helicosim.run(
@@ -137,7 +138,7 @@ def test_periodic_answer_does_not_depend_on_where_the_inertia_sits(path, overrid
     a, b = runs["rotor"], runs["fuselage"]
     for x, y in ((a.hub_loads, b.hub_loads), (a.junction, b.junction)):
         scale = np.max(np.abs(x), axis=1, keepdims=True) + 1e-300
-        assert np.max(np.abs(x - y) / scale) <= 1e-9
+        assert np.max(np.abs(x - y) / scale) <= 5e-9
     for q in a.blade:
         # the blade accelerations carry n^2 times the high harmonics' round-off of the rotor's
         # own Newton solve (measured 3e-9 of mid_flap_acc's scale at 5-6/rev): 1e-8 for them

@@ -203,15 +203,15 @@ def periodic_fz(fmu_dir, tmp_path_factory):
 def _airframe_copy(tmp_path, trim_frequency):
     src = REPO / "fmus" / "fuselage" / "airframes" / "as350-class.toml"
     text = src.read_text()
-    assert "trim_frequency = 0.7 " in text
+    assert "trim_frequency = 0.3 " in text
     dst = tmp_path / "as350-class-trim.toml"
-    dst.write_text(text.replace("trim_frequency = 0.7 ", f"trim_frequency = {trim_frequency} "))
+    dst.write_text(text.replace("trim_frequency = 0.3 ", f"trim_frequency = {trim_frequency} "))
     return dst
 
 
 @pytest.mark.parametrize("order", ["gauss-seidel", "jacobi"])
 def test_as350_class_is_stable(order, fmu_dir, rotor_fmu, tmp_path):
-    # The free-free as350-class airframe as shipped: its trim controller (0.7 Hz, on the
+    # The free-free as350-class airframe as shipped: its trim controller (0.3 Hz, on the
     # revolution average of the rigid-body coordinates, docs/fuselage.md) holds the
     # airframe's rigid-body motion, and the explicit march at 64 steps/rev is stable in both
     # orders (fuselage rho_inf = 0.3); its mean thrust in the 6th revolution is within 3e-4

@@ -180,7 +180,7 @@ def test_as350_fmu_periodic_matches_package_and_transient_runs(as350_fmu):
     finally:
         f.close()
     model = FuselageModel(load_airframe(AIRFRAMES / "as350-class.toml"))
-    model.set_trim_period(2 * np.pi / OMEGA)        # the FMU's: one revolution at its omega
+    model.set_rotor_period(2 * np.pi / OMEGA)        # the FMU's: one revolution at its omega
     per = PeriodicSolver(model, OMEGA, nh)
     disp = per.solve(package_loads(vals, nh))
     _, cos, _ = fourier.split(disp)

@@ -12,9 +12,12 @@ from helicosim_fuselage.transient import NewmarkIntegrator
 OMEGA = 40.42
 
 
-def hub_load_series(nh, seed=3):
+MEAN = (300.0, -200.0, 2.0e4, 150.0, -400.0, 3000.0)
+
+
+def hub_load_series(nh, seed=3, mean=MEAN):
     rng = np.random.default_rng(seed)
-    fm = np.array([300.0, -200.0, 2.0e4, 150.0, -400.0, 3000.0])
+    fm = np.array(mean, dtype=float)
     fc = np.zeros((nh, 6))
     fs = np.zeros((nh, 6))
     for n in (1, 3, 6):        # 1/rev and the N_b/rev harmonics of a 3-blade rotor
@@ -23,8 +26,8 @@ def hub_load_series(nh, seed=3):
     return fourier.join(fm, fc.T, fs.T)     # (6, 2N+1)
 
 
-def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0, start="rest"):
-    loads = hub_load_series(nh)
+def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0, start="rest", mean=MEAN):
+    loads = hub_load_series(nh, mean=mean)
     per = PeriodicSolver(model, OMEGA, nh)
     disp = per.solve(loads)
     acc = fourier.derivative(disp, OMEGA, 2)
@@ -38,7 +41,8 @@ def transient_vs_periodic(model, revs, steps_per_rev, nh=6, rho_inf=1.0, start="
     nsteps = revs * steps_per_rev
     for i in range(1, nsteps + 1):
         t = i * h
-        integ.step(model.B @ fourier.evaluate(loads, OMEGA * t), h)   # load at the step end
+        fl = fourier.evaluate(loads, OMEGA * t)
+        integ.step(model.B @ fl, h, hub=fl)                        # load at the step end
         if i > nsteps - steps_per_rev:                             # last revolution
             psi = OMEGA * t
             u_p = fourier.evaluate(disp, psi)
@@ -126,7 +130,7 @@ def test_as350_periodic_equals_transient_steady_state():
     to 2 Hz so the transient settles in a short run (the equality holds for any value).
     Slowest decay: zeta w_1 = 0.02 x 107.8 = 2.2 1/s; 30 revolutions = 4.7 s -> e^-10."""
     text = (AIRFRAMES / "as350-class.toml").read_text().replace(
-        "trim_frequency = 0.7", "trim_frequency = 2.0")
+        "trim_frequency = 0.3", "trim_frequency = 2.0")
     model = FuselageModel(parse_airframe(text))
     eu, ea = transient_vs_periodic(model, revs=30, steps_per_rev=400)
     # time-step error as in the shaft-only test (modes at 17-30 Hz, 6/rev forcing)
@@ -194,7 +198,7 @@ def test_static_start_holds_a_constant_load():
 
 def _windowed(text):
     model = FuselageModel(parse_airframe(text))
-    model.set_trim_period(2 * np.pi / OMEGA)        # as the FMU does from its omega
+    model.set_rotor_period(2 * np.pi / OMEGA)        # as the FMU does from its omega
     return model
 
 
@@ -205,7 +209,7 @@ def test_revolution_average_leaves_every_harmonic_free_free():
     update of the model), and the same for two trim frequencies 35x apart. Tolerance 1e-9:
     round-off of the two solves on a condition number of about 1e5."""
     text = (AIRFRAMES / "as350-class.toml").read_text()
-    slow = _windowed(text.replace("trim_frequency = 0.7", "trim_frequency = 0.02"))
+    slow = _windowed(text.replace("trim_frequency = 0.3", "trim_frequency = 0.01"))
     fast = _windowed(text)
     m = fast
     U, d = m.damping_lowrank()
@@ -227,25 +231,35 @@ def test_revolution_average_leaves_every_harmonic_free_free():
 
 
 def test_windowed_trim_transient_settles_on_the_free_free_periodic_answer():
-    """The free-free pair and the as350-class airframe with the averaged controller at
-    0.7 Hz: the transient's steady state is the periodic answer (harmonics free-free, mean
-    inertia relief). Settling: the controller's poles decay at about 4 1/s with the average's
-    lag, the airframe's slowest mode at 2.2 1/s (as350, zeta w_1); 40 revolutions = 6.2 s ->
-    e^-13. Started in static equilibrium with the first load (the FMU's default start): from
-    rest the mean load would push the free body metres away before the integral catches up.
-    Tolerances as the tests above (the average-acceleration scheme's (w h)^2 / 12)."""
-    model = _windowed(FREE_PAIR.format(trim=0.7))
-    eu, ea = transient_vs_periodic(model, revs=40, steps_per_rev=400, start="static")
-    assert eu < 3e-3 and ea < 3e-3
-    model = _windowed((AIRFRAMES / "as350-class.toml").read_text())
-    eu, ea = transient_vs_periodic(model, revs=40, steps_per_rev=400, start="static")
+    """The as350-class airframe with the averaged controller and the preload's load
+    stiffness (model.load_stiffness, from the revolution-averaged input in the transient and
+    the mean coefficient in the periodic solver): the transient's steady state is the
+    periodic answer (harmonics free-free, mean inertia relief). The controller at 0.7 Hz
+    instead of the shipped 0.3 Hz (the periodic answer does not depend on it) so that the
+    transient settles in a short test: with the load stiffness below as a real stiffness of
+    this test system (the loads do not turn with the hub), the integral action at 0.3 Hz has
+    a pole at k_i / (k_p + K / I) = 0.23 1/s. Settling at 0.7 Hz: the controller's poles decay
+    at about 3-4 1/s with the average's lag, the airframe's slowest mode at
+    2.2 1/s (zeta w_1); 40 revolutions = 6.2 s -> e^-13. Started in static equilibrium with
+    the first load (the FMU's default start): from rest the mean load would push the free
+    body metres away before the integral catches up. Tolerance as the as350 test above (the
+    average-acceleration scheme's (w h)^2 / 12). The loads here do not turn with the hub as
+    a rotor's do, so the load stiffness is a real stiffness of this test system (on the light
+    free pair above its moment part makes the rigid body flutter: not used here)."""
+    model = _windowed((AIRFRAMES / "as350-class.toml").read_text().replace(
+        "trim_frequency = 0.3", "trim_frequency = 0.7"))
+    # the mean load along the line from the hub to the CG, as a hover thrust (no moment about
+    # the CG, so the load stiffness is symmetric here)
+    r = model.junction_arm
+    mean = np.r_[2.0e4 * r / np.linalg.norm(r), 0.0, 0.0, 0.0]
+    eu, ea = transient_vs_periodic(model, revs=40, steps_per_rev=400, start="static", mean=mean)
     assert eu < 5e-3 and ea < 5e-3
 
 
 def test_windowed_trim_state_round_trips():
     """get_state / set_state carry the controller's history: a march restored mid-way repeats
     the same steps bitwise."""
-    model = _windowed(FREE_PAIR.format(trim=0.7))
+    model = _windowed(FREE_PAIR.format(trim=0.3))
     loads = hub_load_series(6)
     h = 2 * np.pi / OMEGA / 32
     it = NewmarkIntegrator(model, 0.3)
@@ -260,3 +274,39 @@ def test_windowed_trim_state_round_trips():
     for k, i in enumerate(range(40, 60)):
         it.step(model.B @ fourier.evaluate(loads, OMEGA * i * h), h)
         np.testing.assert_array_equal(it.u, ref[k])
+
+
+def test_load_stiffness_cancels_the_follower_moment_of_a_rigid_rotation():
+    """model.load_stiffness against the exact rigid rotation. A rotor's mean hub load F0, M0
+    turns with the hub (the rotor FMU's derivative: dF/dtheta = theta x F0, dM/dtheta =
+    theta x M0, measured on scenarios/hover-rigid.toml: dFx/dry = +Fz, dMy/drx = -Mz); the
+    aircraft balances it with forces fixed in space and moments that turn with the body, so a
+    rigid rotation theta about the CG changes the net moment about the CG by nothing:
+    (R r) x (R F0) + R M0 - R M_cg = 0 exactly. The linear airframe sees the turned load at the
+    undeformed hub, r x (theta x F0) + theta x M0, and its load stiffness must take exactly
+    that away. Checked with cross products (not the matrix formula) for a forward-flight-like
+    load, through the model's own rigid-body vectors and dual basis (generalized force of
+    f = -D K D^T u on u = r rho is -K rho). Round-off tolerance."""
+    model = _windowed((AIRFRAMES / "as350-class.toml").read_text())
+    f0 = np.array([-850.0, 320.0, 2.39e4])
+    m0 = np.array([410.0, -650.0, -8300.0])
+    k = model.load_stiffness(np.r_[f0, m0])
+    r = model.junction_arm
+    for j in range(3):
+        th = np.eye(3)[j]
+        follower = np.cross(r, np.cross(th, f0)) + np.cross(th, m0)
+        np.testing.assert_allclose(k[3:, 3 + j], follower, rtol=1e-12, atol=1e-9 * np.abs(f0).max())
+    assert not k[:3].any() and not k[:, :3].any()      # forces: the tilt is physical, kept
+    # through the FE matrices: u = rigid rotation about the CG
+    rv = model._rigid_vectors(model.cg)[model.dof_ids]
+    D = model.rigid_dual
+    for j in range(3, 6):
+        u = rv[:, j] * 1e-3
+        f = -(D @ (k @ (D.T @ u)))
+        np.testing.assert_allclose(rv.T @ f, -k[:, j] * 1e-3, rtol=1e-9, atol=1e-9 * np.abs(k).max() * 1e-3)
+    # hover: the moment h T of the tilted thrust about the CG (h the hub's height above it)
+    kh = model.load_stiffness(np.array([0, 0, 2.39e4, 0, 0, 0]))
+    assert kh[3, 3] == pytest.approx(2.39e4 * r[2], rel=1e-12) and r[2] == pytest.approx(1.775, abs=1e-3)
+    # grounded airframes and models without a rotor period: none
+    assert FuselageModel(load_airframe(AIRFRAMES / "shaft-only.toml")).load_stiffness(np.r_[f0, m0]) is None
+    assert FuselageModel(load_airframe(AIRFRAMES / "as350-class.toml")).load_stiffness(np.r_[f0, m0]) is None

@@ -38,10 +38,9 @@ from .fmi import InputError, toml_input
 GROUND = "ground"                       # reserved node name: the fixed ground
 DOF_NAMES = ("x", "y", "z", "rx", "ry", "rz")
 # Hz: bandwidth of the free-free trim controller (model.py), transient only (its revolution
-# average keeps it out of every rotor harmonic). With the revolution-average lag, the
-# as350-class airframe's closed loop is stable for 0.5-0.9 Hz at 386 rpm; 0.7 Hz also
-# overcomes the roll instability of the thrust's follower tilt (docs/fuselage.md).
-TRIM_FREQUENCY = 0.7
+# average keeps it out of every rotor harmonic). With the average's half-revolution lag a
+# scalar model of the loop is stable for 0.1-0.4 Hz from 190 to 570 rpm (docs/fuselage.md).
+TRIM_FREQUENCY = 0.3
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")   # FMI-safe station names
 _NODE_RE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_\-]*$")
 

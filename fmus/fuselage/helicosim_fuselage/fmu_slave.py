@@ -158,12 +158,12 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             if self._integrator is not None:
                 self._integrator._solvers.clear()
 
-    def _apply_trim_period(self):
+    def _apply_rotor_period(self):
         # the free-free trim controller averages over one rotor revolution (model.py), so
         # that it acts on no rotor harmonic; its window follows the rotor speed
         period = 2.0 * np.pi / self.omega if self.model.free_free else None
-        if self.model.trim_period != period:
-            self.model.set_trim_period(period)
+        if self.model.rotor_period != period:
+            self.model.set_rotor_period(period)
             self._periodic = None
             if self._integrator is not None:
                 self._integrator._solvers.clear()
@@ -212,7 +212,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         # (slave_state.GuardedStep.do_step: errors are logged, the step fails, nothing raises)
         self._check_parameters()
         self._apply_junction_mass()
-        self._apply_trim_period()
+        self._apply_rotor_period()
         if self.mode == "periodic":
             self._step_periodic(current_time + step_size)
         else:
@@ -246,7 +246,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         if not np.all(np.isfinite(f_hub)):
             self._fail("non-finite hub-load input")
         m = self.model
-        self._integrator.step(m.B @ f_hub, h, start=self.transient_start)
+        self._integrator.step(m.B @ f_hub, h, start=self.transient_start, hub=f_hub)
         it = self._integrator
         out = np.stack([m.out_rows @ it.u, m.out_rows @ it.v, m.out_rows @ it.a])
         self._s["out_jt"] = out[:, :6].copy()

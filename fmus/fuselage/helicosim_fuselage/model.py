@@ -19,7 +19,7 @@ Free-free airframes (no supports, no springs to ground) have six rigid-body mode
   the airframe's `trim_frequency` (stands for the pilot holding the trimmed flight),
       f_trim = -M R (k_p qb + k_d qb' + k_i int qb dt),  qb(t) = (1/T) int_{t-T}^t q dt,
   acting on qb, the rigid-body coordinates averaged over one rotor revolution T = 2 pi /
-  Omega (`set_trim_period`; the fuselage FMU sets it from its `omega`). Its integral action
+  Omega (`set_rotor_period`; the fuselage FMU sets it from its `omega`). Its integral action
   makes the transient's steady mean equal to the inertia-relief answer. The revolution
   average W(iw) = (1 - e^{-iwT}) / (iwT) is zero at every rotor harmonic n Omega, so the
   controller does not act on the periodic response at all: the harmonics n >= 1 are those
@@ -42,6 +42,11 @@ from .airframe import Airframe, DOF_NAMES
 from .fmi import InputError
 
 PIVOT_TOLERANCE = 1e-12   # |U_ii| / max |U_ii| below this: singular structure
+
+
+def skew3(v) -> np.ndarray:
+    """[v]x: skew3(v) @ w = v x w."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 class LowRankSolver:
@@ -183,9 +188,13 @@ class FuselageModel:
             # x, y, z motions, the rotations (about the CG) are orthogonalized in order
             lo = np.linalg.cholesky(g)
             self.R = np.linalg.solve(lo, r.T).T
+            # the dual basis of the physical rigid-body coordinates rho = [t; theta] (about
+            # the CG): rho = D^T u, D = M r g^-1 (load_stiffness)
+            self.rigid_dual = np.asarray(self.M @ r) @ np.linalg.inv(g)
+            self.junction_arm = af.coords[af.junction] - self.cg
             wt = 2 * math.pi * af.trim_frequency
             self.trim_gains = (3 * wt**2, 3 * wt, wt**3)     # k_p, k_d, k_i: triple pole at -wt
-        self.trim_period = None               # s: the revolution average of the trim controller
+        self.rotor_period = None               # s: the revolution average of the trim controller
         self._modal_lowrank = None
         self._static_solver = None
         self.M_junction = sp.csc_matrix((self.n, self.n))     # lumped junction mass (set_junction_mass)
@@ -398,13 +407,44 @@ class FuselageModel:
         """(U, d): the rank-N part M Phi diag(d) Phi^T M of modal damping, or None."""
         return self._modal_lowrank
 
-    def set_trim_period(self, period: float | None) -> None:
-        """The window T [s] of the trim controller's revolution average (one rotor
-        revolution, 2 pi / Omega), or None: the controller acts on the rigid-body
-        coordinates themselves (see the module docstring)."""
+    def load_stiffness(self, hub_load) -> np.ndarray | None:
+        """K (6, 6) on the rigid-body coordinates rho = [t; theta] (about the CG) of the
+        preloaded free-free airframe: f = -D K D^T u (D = rigid_dual), or None (grounded, or
+        no rotor period: the mean load is a revolution average).
+
+        The rotor's hub loads turn with the hub (a rotation theta of the junction turns the
+        mean load F0, M0 by theta x: the thrust tilts, eq. (16) in R0 of the moving hub), and
+        are balanced by loads of the rest of the aircraft: forces fixed in space (weight,
+        fuselage drag), moments turning with the body (tail rotor, engine). Exactly, a rigid
+        rotation theta about the CG turns the hub's moment about the CG, M_cg = r x F0 + M0
+        (r: CG to hub), into theta x M_cg, and the body-fixed balance cancels it: no moment
+        stiffness; the force turns, theta x F0, unbalanced (a tilt accelerates the aircraft).
+        The linear airframe applies the turned load at the undeformed junction, whose moment
+        about the CG is r x (theta x F0) + theta x M0; what it misses is
+            (theta x r) x F0 - theta x M_cg = -(F0.r I - r F0^T - [M_cg]x) theta,
+        the load stiffness of the preload (the thrust's point of application moves with the
+        body: P-delta) less the balance's turn. Without it a hover thrust T a height h above
+        the CG leaves a negative roll and pitch stiffness -h T. Rigid-body coordinates only:
+        on the elastic modes the same term is of relative size T / (E A) (negligible)."""
+        if not self.free_free or self.rotor_period is None:
+            return None
+        f0 = np.asarray(hub_load[:3], dtype=float)
+        m0 = np.asarray(hub_load[3:6], dtype=float)
+        r = self.junction_arm
+        mcg = np.cross(r, f0) + m0
+        k = np.zeros((6, 6))
+        k[3:, 3:] = np.dot(f0, r) * np.eye(3) - np.outer(r, f0) - skew3(mcg)
+        return k
+
+    def set_rotor_period(self, period: float | None) -> None:
+        """The rotor's period T = 2 pi / Omega [s] (the fuselage FMU sets it from its omega):
+        the window of the trim controller's revolution average and of the mean hub load
+        behind the preload's load stiffness (load_stiffness: periodic and transient alike).
+        None: the controller acts on the rigid-body coordinates themselves and there is no
+        load stiffness (see the module docstring)."""
         if period is not None and not (np.isfinite(period) and period > 0):
-            raise ValueError(f"the trim period must be > 0, got {period}")
-        self.trim_period = None if period is None else float(period)
+            raise ValueError(f"the rotor period must be > 0, got {period}")
+        self.rotor_period = None if period is None else float(period)
 
     def trim_transfer(self, w: float) -> complex | None:
         """The trim controller's gain at circular frequency w > 0 (the coefficient of the
@@ -415,12 +455,12 @@ class FuselageModel:
             return None
         kp, kd, ki = self.trim_gains
         c = kp + 1j * w * kd + ki / (1j * w)
-        if self.trim_period is None:
+        if self.rotor_period is None:
             return c
-        x = w * self.trim_period / (2 * np.pi)
+        x = w * self.rotor_period / (2 * np.pi)
         if abs(x - round(x)) < 1e-9 and round(x) != 0:
             return None
-        return c * (1 - np.exp(-1j * w * self.trim_period)) / (1j * w * self.trim_period)
+        return c * (1 - np.exp(-1j * w * self.rotor_period)) / (1j * w * self.rotor_period)
 
     def lowrank_terms(self, s_trim: complex | float | None, s_modal_factor: complex | float):
         """U and S of the rank-r terms: trim (free-free) with coefficient s_trim on M R,

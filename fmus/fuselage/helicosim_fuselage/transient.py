@@ -17,15 +17,20 @@ rank-r trim and modal-damping terms, see model.py), g1 = 1 / (beta h^2 c), g2 = 
 (beta h), c = (1 - alpha_f) / (1 - alpha_m), is factorized once per step size and reused.
 
 The free-free trim controller (model.py) acts on the rigid-body coordinates q = R^T M u
-averaged over one rotor revolution T (the model's trim_period): f = -M R (k_p qb + k_d qb'
+averaged over one rotor revolution T (the model's rotor_period): f = -M R (k_p qb + k_d qb'
 + k_i z), qb the trapezoidal average of the piecewise-linear history of q over [t - T, t]
 (q held at its first value before the start), qb' = (q(t) - q(t - T)) / T, z' = qb by
 the trapezoidal rule. It is applied explicitly, from the state at the step's start: a
 controller of 0.1-1 Hz lags the step by h/T = 1/16-1/64 of a revolution, and the average
 of a T-periodic history over exactly T carries none of its harmonics, so the steady state
 is the periodic answer (its harmonics free-free, its mean inertia relief) whatever the
-step. Without a trim_period the controller acts on q itself and is implicit (in the
+step. Without a rotor_period the controller acts on q itself and is implicit (in the
 effective matrix, its integral by the trapezoidal rule), the periodic solver's C(iw).
+
+The load stiffness of the mean hub load on the rigid-body coordinates (model.load_stiffness)
+is explicit too, f = -D K(F0) D^T u at the step's start, with F0 the hub-load input averaged
+over the last revolution (the periodic solver's mean load at the steady state); without a
+rotor_period there is none (model.load_stiffness).
 """
 from __future__ import annotations
 
@@ -50,6 +55,8 @@ class NewmarkIntegrator:
         self.t = 0.0
         self.hist_t = np.zeros(0)             # the rigid-body coordinates' history (windowed trim)
         self.hist_q = np.zeros((0, 6))
+        self.hist_f = np.zeros((0, 6))        # and the hub-load input's (the preload)
+        self.hub = None                       # the current hub-load input (6,), if given
         self.started = False
         self._solvers: dict[float, LowRankSolver] = {}
         self._mass_solver = None
@@ -63,7 +70,8 @@ class NewmarkIntegrator:
     # state handling (copies, for FMU get/set state)
     def get_state(self):
         return (self.u.copy(), self.v.copy(), self.a.copy(), self.z.copy(), self.started, self.p.copy(),
-                self.t, self.hist_t.copy(), self.hist_q.copy())
+                self.t, self.hist_t.copy(), self.hist_q.copy(), self.hist_f.copy(),
+                None if self.hub is None else self.hub.copy())
 
     def set_state(self, state):
         u, v, a, z, started = state[:5]
@@ -71,13 +79,16 @@ class NewmarkIntegrator:
         self.p = state[5].copy() if len(state) > 5 else a.copy()
         if len(state) > 8:
             self.t, self.hist_t, self.hist_q = state[6], state[7].copy(), state[8].copy()
+        if len(state) > 10:
+            self.hist_f = state[9].copy()
+            self.hub = None if state[10] is None else state[10].copy()
 
     # the trim controller
     def _windowed(self) -> bool:
-        return self.model.free_free and self.model.trim_period is not None
+        return self.model.free_free and self.model.rotor_period is not None
 
     def _implicit_trim(self) -> bool:
-        return self.model.free_free and self.model.trim_period is None
+        return self.model.free_free and self.model.rotor_period is None
 
     def _record(self):
         """Append the current rigid-body coordinates to the history, dropping what lies
@@ -86,14 +97,18 @@ class NewmarkIntegrator:
         q = m.R.T @ (m.M @ self.u)
         self.hist_t = np.append(self.hist_t, self.t)
         self.hist_q = np.vstack([self.hist_q, q[None]])
-        old = np.flatnonzero(self.hist_t <= self.t - m.trim_period)
+        self.hist_f = np.vstack([self.hist_f, (np.zeros(6) if self.hub is None else self.hub)[None]])
+        old = np.flatnonzero(self.hist_t <= self.t - m.rotor_period)
         if old.size > 1:
-            self.hist_t, self.hist_q = self.hist_t[old[-1]:], self.hist_q[old[-1]:]
+            k = old[-1]
+            self.hist_t, self.hist_q, self.hist_f = self.hist_t[k:], self.hist_q[k:], self.hist_f[k:]
 
-    def _window(self):
-        """(qb, qb'): the revolution average of q and its derivative at the current time."""
-        T = self.model.trim_period
-        ts, qs = self.hist_t, self.hist_q
+    def _window(self, qs=None):
+        """(qb, qb'): the revolution average of q (or of another history `qs` on the same
+        times) and its derivative at the current time."""
+        T = self.model.rotor_period
+        ts = self.hist_t
+        qs = self.hist_q if qs is None else qs
         a = self.t - T
         if ts[0] >= a:                       # before the start: q held at its first value
             ts, qs = np.r_[a, ts], np.vstack([qs[:1], qs])
@@ -103,6 +118,15 @@ class NewmarkIntegrator:
         dt = np.diff(ts)[:, None]
         qb = np.sum(0.5 * dt * (qs[1:] + qs[:-1]), 0) / T
         return qb, (qs[-1] - qs[0]) / T
+
+    def _preload_force(self) -> np.ndarray | float:
+        """-D K(F0) D^T u (model.load_stiffness) at the current state, or 0 (grounded, or
+        no hub-load input given)."""
+        m = self.model
+        if not self._windowed() or self.hub is None:
+            return 0.0
+        k = m.load_stiffness(self._window(self.hist_f)[0])
+        return -(m.rigid_dual @ (k @ (m.rigid_dual.T @ self.u)))
 
     def _trim_force(self) -> np.ndarray:
         """The windowed controller's load at the current state, -M R (k_p qb + k_d qb' + k_i z)."""
@@ -190,25 +214,30 @@ class NewmarkIntegrator:
         else:
             self.start(f)
 
-    def step(self, f: np.ndarray, h: float, start: str = "rest"):
+    def step(self, f: np.ndarray, h: float, start: str = "rest", hub: np.ndarray | None = None):
         """Advance by h with the load f held over the step (equilibrium at t + h). The
         first step starts at rest (start = "rest") or in static equilibrium with f
-        ("static", start_static)."""
+        ("static", start_static). hub: the six hub loads behind f (Fx..Mz), for the preload's
+        load stiffness (model.load_stiffness; None: left out)."""
         if not self.started:
             if self._windowed():             # the history starts with the initial state
-                self.hist_t, self.hist_q = np.zeros(0), np.zeros((0, 6))
+                self.hist_t, self.hist_q, self.hist_f = np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6))
                 if start == "static":
                     self.u = self.model.static(f)
+                self.hub = None if hub is None else np.array(hub, dtype=float)
             self._begin(f, start)
         if self._windowed():
-            # explicit controller: its load from the state at the step's start, held
+            # explicit controller and preload stiffness: their loads from the state at the
+            # step's start, held
             qb0, _ = self._window()
-            fc = f + self._trim_force()
+            fc = f + self._trim_force() + self._preload_force()
             if self.rho_inf != 1.0:
                 self._step_alpha(fc, h)
             else:
                 self._step_newmark(fc, h)
             self.t += h
+            if hub is not None:
+                self.hub = np.array(hub, dtype=float)
             self._record()
             qb1, _ = self._window()
             self.z = self.z + 0.5 * h * (qb0 + qb1)
