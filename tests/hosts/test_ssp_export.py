@@ -22,7 +22,8 @@ Checks and tolerances:
   step is rounded to the nanosecond). The same FMUs, parameters and Jacobi exchange must give the same numbers up to
   round-off; this checks that the SSP carries every parameter and connection.
 The same for the free-free as350-class airframe (scenarios/hover-rigid.toml with the rigid
-blade): libcosimpy and the fmpy script, with the same tolerances.
+blade) in libcosimpy, ecospy and the fmpy script, there with issue 10's 3 % on the 3/rev Fz
+(measured: mean 23 914.2 N against 23 913.1 N, 3/rev 0.196 N against 0.194 N).
 """
 from __future__ import annotations
 
@@ -76,7 +77,11 @@ def _system(scenario, fmu_dir, tmp_path_factory):
     spr = 16
     fz_march = march.coupling.transient.hub[:, 2]
     _SYSTEMS[scenario] = {"ssp": ssp, "info": read_export_info(ssp), "periodic": _fz(periodic.hub_loads),
-                          "march": _last_rev(fz_march[1:], spr)}
+                          "march": _last_rev(fz_march[1:], spr),
+                          # the 3/rev Fz: issue 10's 3 % of the periodic amplitude on the
+                          # as350-class airframe (measured 1.2 %); on the shaft-only airframe
+                          # 0.5 % of the thrust (the march keeps a 97 N oscillation, above)
+                          "a3_tol": ("rel", 0.03) if scenario == AS350 else ("thrust", 0.005)}
     return _SYSTEMS[scenario]
 
 
@@ -102,7 +107,8 @@ def _assert_matches(got, case, rel=1e-9):
     mean, a3 = got
     p_mean, p_a3 = case["periodic"]
     assert abs(mean - p_mean) <= 0.01 * abs(p_mean), (mean, p_mean)
-    assert abs(a3 - p_a3) <= 0.005 * abs(p_mean), (a3, p_a3)
+    kind, tol = case["a3_tol"]
+    assert abs(a3 - p_a3) <= tol * abs(p_a3 if kind == "rel" else p_mean), (a3, p_a3)
     m_mean, m_a3 = case["march"]
     # the 3/rev amplitude is a tiny difference in hover (~0.1 N of 24 kN): to `rel` of the mean
     assert mean == pytest.approx(m_mean, rel=rel) and a3 == pytest.approx(m_a3, abs=rel * abs(m_mean))
