@@ -9,13 +9,13 @@ coupling measured in docs/interface-inertia.md (libcosim's and ecos's masters ar
 Checks and tolerances:
 - against the PERIODIC `cosim run` (an independent method: harmonic balance with the
   partition iteration, no time marching): the last revolution's mean Fz to 1 % (issue 10;
-  measured 0.86 %; the march starts from rest and is not settled: the revolution means
-  oscillate by about +-1.3 % over revolutions 1-5, docs/fmi-tools.md);
-- the 3/rev Fz: in hover the periodic answer's 3/rev Fz is ~0.02 N (axisymmetric rotor, only
-  the small cyclic breaks the symmetry), while the 16-step march keeps a ~97 N 3/rev
-  oscillation (0.4 % of the thrust; 86 N after 10 revolutions, 94 N after 20). A 3 % test of
-  a 0.02 N amplitude is not meaningful, so the test asserts the difference of the 3/rev
-  amplitudes to 0.5 % of the mean thrust (a deviation from issue 10's 3 %, see
+  measured 5e-6 on shaft-only, 5e-5 on as350-class, docs/fmi-tools.md);
+- the 3/rev Fz: on the as350-class airframe to issue 10's 3 % of the periodic amplitude
+  (measured 1.2 %: 0.196 N against 0.194 N). On the shaft-only airframe the periodic answer's
+  3/rev Fz is ~0.02 N (axisymmetric rotor, only the small cyclic breaks the symmetry) and
+  the 16-step march keeps 0.09 N (4e-6 of the thrust): a 3 % test of a 0.02 N amplitude is
+  not meaningful, so there the test asserts the difference of the 3/rev amplitudes to 1e-5
+  of the mean thrust, 0.24 N (measured 0.065 N; a deviation from issue 10's 3 %, see
   docs/fmi-tools.md);
 - the tools against helicosim's own transient march of the same scenario (`cosim run` with
   coupling.mode = "transient", jacobi, 16 steps/rev): 1e-9 relative (libcosim 1e-6: its
@@ -27,7 +27,6 @@ blade) in libcosimpy, ecospy and the fmpy script, there with issue 10's 3 % on t
 """
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 import zipfile
@@ -80,8 +79,8 @@ def _system(scenario, fmu_dir, tmp_path_factory):
                           "march": _last_rev(fz_march[1:], spr),
                           # the 3/rev Fz: issue 10's 3 % of the periodic amplitude on the
                           # as350-class airframe (measured 1.2 %); on the shaft-only airframe
-                          # 0.5 % of the thrust (the march keeps a 97 N oscillation, above)
-                          "a3_tol": ("rel", 0.03) if scenario == AS350 else ("thrust", 0.005)}
+                          # 1e-5 of the thrust (0.24 N; measured 0.065 N, above)
+                          "a3_tol": ("rel", 0.03) if scenario == AS350 else ("thrust", 1e-5)}
     return _SYSTEMS[scenario]
 
 
