@@ -42,7 +42,7 @@ def rotor_jacobian(scenario, overrides, spr, rho_rotor):
     """(D, meta): D = d[rotor state'; hub loads'] / d[rotor state; junction disp, vel, acc]
     (hub loads as the FMU outputs them with the instantaneous inertia moved)."""
     from helicosim.scenario import load_scenario, rotor_parameters
-    from helicosim_rotor.hub_inertia import effective_inertia
+    from helicosim_rotor.hub_inertia import effective_inertia, model_inertia
     from helicosim_rotor.kinematics import HubMotion
     from helicosim_rotor.parameters import validate
     from helicosim_rotor.rotor import RotorModel
@@ -89,7 +89,8 @@ def rotor_jacobian(scenario, overrides, spr, rho_rotor):
         D[:, j] = np.r_[a - x1, b - F1] / e
     names = list(getattr(m.blade, "dof_names", ()))
     return D, {"NR": NR, "h": h, "Minst": Minst, "nb": nb, "nd": nd, "airframe": s["fuselage.airframe"],
-               "omega": s["rotor.omega"], "dof_names": names}
+               "omega": s["rotor.omega"], "dof_names": names,
+                 "Mrr": model_inertia(m)}
 
 
 def fuselage_map(airframe, M, rho, h):
@@ -163,6 +164,8 @@ def main(argv=None):
     ap.add_argument("--spr", default="64", help="coupling steps per revolution (comma list)")
     ap.add_argument("--rho-rotor", default="0.9,0.3", help="the rotor's solver.rho_inf (comma list)")
     ap.add_argument("--rho-fuselage", default="0.3", help="the fuselage's transient.rho_inf (comma list)")
+    ap.add_argument("--inertia", default="instantaneous,step",
+                    help="the inertia on the fuselage (comma list): instantaneous, step, rigid-body (M_rr)")
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "transient_linear.json"))
     a = ap.parse_args(argv)
     overrides = list(a.set)
@@ -179,7 +182,9 @@ def main(argv=None):
             Mstep = Minst - D[NR:, NR + 12:NR + 18]       # zeroes the one-step acceleration feedthrough
             Mstep = 0.5 * (Mstep + Mstep.T)
             for rf in (float(x) for x in a.rho_fuselage.split(",")):
-                for name, M in (("instantaneous", Minst), ("step", Mstep)):
+                choices = {"instantaneous": Minst, "step": Mstep, "rigid-body": meta["Mrr"]}
+                for name in a.inertia.split(","):
+                    M = choices[name]
                     AF, Ju = fuselage_map(meta["airframe"], M, rf, meta["h"])
                     maps = coupled_maps(with_inertia(D, NR, Minst, M), NR, AF, Ju)
                     res = {k: radius(J, spr) for k, J in maps.items()}

@@ -24,11 +24,18 @@ import numpy as np
 from .kinematics import HubMotion, skew
 
 
+def fe_blade(blade):
+    """The FE blade behind a modal blade (its `full`), else the blade itself (an ElasticBlade's
+    own `full` is its number of expanded DOFs, an int)."""
+    full = getattr(blade, "full", None)
+    return full if hasattr(full, "st") else blade
+
+
 def blade_mass_distribution(blade, mean_pitch: float = 0.0):
     """(c (n, 3), m (n,), s1 (n, 3), S2 (n, 3, 3)): mass points of one undeformed blade in
     R1: base points c, masses m, first moments s1 = int d dm and second moments
     S2 = int d d^T dm of the section offsets d about c."""
-    blade = getattr(blade, "full", blade)                      # a modal blade: its full FE blade
+    blade = fe_blade(blade)                                     # a modal blade: its full FE blade
     if hasattr(blade, "st"):                                    # elastic blade
         st = blade.st
         sec = st.sec
@@ -95,7 +102,7 @@ def model_inertia(model) -> np.ndarray:
     collective's station), as at q = 0 in the model (a free pitch DOF is zero at q = 0; the
     collective then changes M_rr by about 1e-5 relative, through the section inertias)."""
     pitch = 0.0
-    full = getattr(model.blade, "full", model.blade)            # a modal blade: its full FE blade
+    full = fe_blade(model.blade)                                # a modal blade: its full FE blade
     if hasattr(full, "st") and not full.st.root.free[2]:
         c = model.context.controls
         tw, _ = full.st.sections.twist(np.array(c.theta0_station * model.R))
