@@ -42,7 +42,7 @@ def rotor_jacobian(scenario, overrides, spr, rho_rotor):
     """(D, meta): D = d[rotor state'; hub loads'] / d[rotor state; junction disp, vel, acc]
     (hub loads as the FMU outputs them with the instantaneous inertia moved)."""
     from helicosim.scenario import load_scenario, rotor_parameters
-    from helicosim_rotor.hub_inertia import effective_inertia, model_inertia
+    from helicosim_rotor.hub_inertia import effective_inertia, instantaneous_damping, model_inertia
     from helicosim_rotor.kinematics import HubMotion
     from helicosim_rotor.parameters import validate
     from helicosim_rotor.rotor import RotorModel
@@ -73,7 +73,7 @@ def rotor_jacobian(scenario, overrides, spr, rho_rotor):
     def step(x, u):
         m.transient = unpack(x)
         hub = HubMotion(u[0:3].copy(), u[3:6].copy(), u[6:9].copy(), u[9:12].copy(), u[12:15].copy(),
-                        u[15:18].copy())
+                          u[15:18].copy())
         m.step_transient(0.0, h, hub)
         out = m.transient_outputs(hub)
         return pack(m.transient), out["loads"] + Minst @ u[12:18]
@@ -90,16 +90,18 @@ def rotor_jacobian(scenario, overrides, spr, rho_rotor):
     names = list(getattr(m.blade, "dof_names", ()))
     return D, {"NR": NR, "h": h, "Minst": Minst, "nb": nb, "nd": nd, "airframe": s["fuselage.airframe"],
                "omega": s["rotor.omega"], "dof_names": names,
-                 "Mrr": model_inertia(m)}
+                 "Mrr": model_inertia(m), "Cinf": instantaneous_damping(m), "model": m}
 
 
-def fuselage_map(airframe, M, rho, h):
+def fuselage_map(airframe, M, rho, h, C=None):
     """(AF, Ju): fuselage state' = AF [state; hub loads] (state u, v, a, p, trim z);
-    junction [disp; vel; acc] = Ju state."""
+    junction [disp; vel; acc] = Ju state. M: the junction mass, C: the junction damper."""
     from helicosim_fuselage import FuselageModel, load_airframe
     from helicosim_fuselage.transient import NewmarkIntegrator
     fm = FuselageModel(load_airframe(Path(airframe)))
     fm.set_junction_mass(M)
+    if C is not None:
+        fm.set_junction_damping(C)
     it = NewmarkIntegrator(fm, rho)
     n = fm.n
     NF = 4 * n + 6
@@ -149,10 +151,13 @@ def radius(J, spr):
     return float(abs(w[k])), float(abs(np.angle(w[k])) / (2 * np.pi) * spr)
 
 
-def with_inertia(D, NR, Minst, M):
-    """D with the hub loads + M a_junction instead of + Minst a_junction."""
+def with_inertia(D, NR, Minst, M, C=None):
+    """D with the hub loads + M a_junction instead of + Minst a_junction (and + C v_junction:
+    the damping moved to the fuselage)."""
     out = D.copy()
     out[NR:, NR + 12:NR + 18] += M - Minst
+    if C is not None:
+        out[NR:, NR + 6:NR + 12] += C
     return out
 
 
@@ -165,14 +170,18 @@ def main(argv=None):
     ap.add_argument("--rho-rotor", default="0.9,0.3", help="the rotor's solver.rho_inf (comma list)")
     ap.add_argument("--rho-fuselage", default="0.3", help="the fuselage's transient.rho_inf (comma list)")
     ap.add_argument("--inertia", default="instantaneous,step",
-                    help="the inertia on the fuselage (comma list): instantaneous, step, rigid-body (M_rr)")
+                    help="the inertia on the fuselage (comma list): instantaneous, step, rigid-body (M_rr), "
+                           "effective@F (M_eff at F per rev)")
+    ap.add_argument("--damping", default="none",
+                    help="the damping on the fuselage (comma list): none, instantaneous (C_inf: "
+                           "coupling.interface_damping)")
     ap.add_argument("--out", default=str(REPO / "bench" / "results" / "transient_linear.json"))
     a = ap.parse_args(argv)
     overrides = list(a.set)
     if not any(s.startswith("rotor.blade.model=") for s in overrides):
         overrides.append(f"rotor.blade.elements={a.elements}")
     rows = []
-    print(f"{'spr':>4} {'rho rotor':>9} {'rho fus':>7} {'inertia':>13}  "
+    print(f"{'spr':>4} {'rho rotor':>9} {'rho fus':>7} {'inertia':>13} {'damping':>13}  "
           + "  ".join(f"{k:>18}" for k in ("gauss-seidel", "jacobi", "GS x2", "GS x3", "implicit", "rotor alone")))
     for spr in (int(x) for x in a.spr.split(",")):
         for rr in (float(x) for x in a.rho_rotor.split(",")):
@@ -184,18 +193,26 @@ def main(argv=None):
             for rf in (float(x) for x in a.rho_fuselage.split(",")):
                 choices = {"instantaneous": Minst, "step": Mstep, "rigid-body": meta["Mrr"]}
                 for name in a.inertia.split(","):
-                    M = choices[name]
-                    AF, Ju = fuselage_map(meta["airframe"], M, rf, meta["h"])
-                    maps = coupled_maps(with_inertia(D, NR, Minst, M), NR, AF, Ju)
-                    res = {k: radius(J, spr) for k, J in maps.items()}
-                    rows.append({"steps_per_rev": spr, "rho_rotor": rr, "rho_fuselage": rf, "inertia": name,
-                                 "overrides": overrides, "radius": res,
-                                 "one_step_acc_feedthrough_diag": np.diag(with_inertia(D, NR, Minst, M)[NR:, NR + 12:]).tolist(),
-                                 "M_diag": np.diag(M).tolist(), "seconds": time.perf_counter() - t0})
-                    print(f"{spr:>4} {rr:>9} {rf:>7} {name:>13}  "
-                          + "  ".join(f"{res[k][0]:7.4f} @{res[k][1]:5.2f}/rev" for k in
-                                      ("gauss-seidel", "jacobi", "GS x2", "GS x3", "implicit", "rotor alone")),
-                          flush=True)
+                    if name.startswith("effective@"):    # M_eff at a frequency (per rev)
+                          from helicosim_rotor.hub_inertia import effective_inertia
+                          M = effective_inertia(meta["model"], float(name[10:]) * meta["omega"])
+                    else:
+                          M = choices[name]
+                    for dname in a.damping.split(","):
+                        C = meta["Cinf"] if dname == "instantaneous" else None
+                        AF, Ju = fuselage_map(meta["airframe"], M, rf, meta["h"], C)
+                        maps = coupled_maps(with_inertia(D, NR, Minst, M, C), NR, AF, Ju)
+                        res = {k: radius(J, spr) for k, J in maps.items()}
+                        rows.append({"steps_per_rev": spr, "rho_rotor": rr, "rho_fuselage": rf, "inertia": name,
+                                     "damping": dname, "overrides": overrides, "radius": res,
+                                     "one_step_acc_feedthrough_diag": np.diag(with_inertia(D, NR, Minst, M)[NR:, NR + 12:]).tolist(),
+                                     "M_diag": np.diag(M).tolist(),
+                                     "C_diag": (np.diag(C).tolist() if C is not None else None),
+                                     "seconds": time.perf_counter() - t0})
+                        print(f"{spr:>4} {rr:>9} {rf:>7} {name:>13} {dname:>13}  "
+                              + "  ".join(f"{res[k][0]:7.4f} @{res[k][1]:5.2f}/rev" for k in
+                                          ("gauss-seidel", "jacobi", "GS x2", "GS x3", "implicit", "rotor alone")),
+                              flush=True)
     Path(a.out).write_text(json.dumps(rows, indent=1) + "\n")
     print(f"wrote {a.out}")
 

@@ -237,6 +237,10 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
                                                      rotor_fmu_, fuselage_path)
         if split:
             params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"]))
+        damped, damping_note = interface_inertia.choose_damping(scenario["coupling.interface_damping"], split,
+                                                                rotor_fmu_, fuselage_path)
+        if damped:
+            params[contract.ROTOR_DAMPING_REMOVED] = True
         qn = scenario["coupling.acceleration"] == "receptance-qn" and fuselage_path is not None
         qn_fmu_jacobian = (qn and scenario["coupling.rotor_jacobian"] == "fmu"
                            and rotor_fmu_.provides_directional_derivative)
@@ -257,6 +261,8 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
                                             if v is not None and k not in used))})
         rotor_fmu_.initialize(0.0)
         inertia = interface_inertia.rotor_inertia(rotor_fmu_) if split else None
+        damping = interface_inertia.rotor_damping(rotor_fmu_) if damped else None
+        log.metadata("helicosim.interface_damping", {"moved": str(damped), "note": damping_note})
         log.metadata("helicosim.interface_inertia", {
             "placement": scenario["coupling.interface_inertia"] if split else "rotor", "note": split_note,
             "M_rr": json.dumps(inertia.tolist() if split else None)})
@@ -266,7 +272,8 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
             fus_fmu = Fmu(fuselage_path, role="fuselage")
             fmus.append(fus_fmu)
             fus_fmu.set_parameters({"mode": "periodic", "omega": omega, "harmonics": n,
-                                    **(interface_inertia.fuselage_parameters(inertia) if split else {})})
+                                    **(interface_inertia.fuselage_parameters(inertia) if split else {}),
+                                    **(interface_inertia.fuselage_damping_parameters(damping) if damped else {})})
             fus_fmu.initialize(0.0)
             fuselage = FuselagePeriodic(fus_fmu, n, omega)
 
@@ -301,7 +308,7 @@ def run(scenario, overrides=None, progress: Progress | None = None, *, mcap=None
         result = scheme.run()
         if split and result.hub_loads is not None:     # the physical hub loads for the results
             result.hub_loads = interface_inertia.physical_hub_loads(
-                result.hub_loads, rotor.last_input, inertia, omega, mask)
+                result.hub_loads, rotor.last_input, inertia, omega, mask, damping=damping)
 
         summary_data = build_summary(result)
         if result.status != "interrupted":

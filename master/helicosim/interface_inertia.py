@@ -69,10 +69,37 @@ def fuselage_parameters(inertia: np.ndarray) -> dict[str, float]:
 
 
 def physical_hub_loads(exchanged: np.ndarray, junction: np.ndarray, inertia: np.ndarray, omega: float,
-                       mask: np.ndarray | None = None) -> np.ndarray:
-    """F_hub = F_exchanged - M_rr a_junction, coefficients (6, 2N+1); `junction` is the
+                       mask: np.ndarray | None = None, damping: np.ndarray | None = None) -> np.ndarray:
+    """F_hub = F_exchanged - M_rr a_junction (- C_inf v_junction with `damping`), coefficients (6, 2N+1); `junction` is the
     rotor's junction input of the same evaluation, `mask` the coupling's harmonic filter."""
     correction = inertia @ fourier.derivative(junction, omega, 2)
+    if damping is not None:
+        correction = correction + damping @ fourier.derivative(junction, omega, 1)
     if mask is not None:
         correction = correction * mask
     return exchanged - correction
+
+
+def choose_damping(requested: bool, split: bool, rotor: Fmu, fuselage_path) -> tuple[bool, str]:
+    """(moved, note): whether the rotor's instantaneous hub damping C_inf moves to the fuselage
+    too (coupling.interface_damping; only with an inertia split, docs/interface-inertia.md)."""
+    if not requested:
+        return False, "the hub loads carry the rotor's damping"
+    if not split:
+        return False, "coupling.interface_damping needs an interface-inertia split: not moved"
+    if not rotor.has(contract.ROTOR_DAMPING_REMOVED):
+        return False, f"not moved: the rotor FMU lacks {contract.ROTOR_DAMPING_REMOVED}"
+    have = _fuselage_variables(fuselage_path)
+    missing = [n for n in contract.junction_damping_names() if n not in have]
+    if missing:
+        return False, f"not moved: the fuselage FMU lacks {missing[0]}"
+    return True, "the rotor's instantaneous hub damping is a lumped damper at the junction"
+
+
+def rotor_damping(rotor: Fmu) -> np.ndarray:
+    """C_inf (6, 6) from the initialized rotor FMU's outputs (hub.damping_removed = true)."""
+    return contract.inertia_matrix([rotor.get(n) for n in contract.rotor_damping_names()])
+
+
+def fuselage_damping_parameters(damping: np.ndarray) -> dict[str, float]:
+    return dict(zip(contract.junction_damping_names(), contract.inertia_entries(damping)))

@@ -78,6 +78,11 @@ MASTER_KEYS: tuple[Key, ...] = (
         "same coupled equations, split differently; docs/interface-inertia.md); falls back to "
         "`rotor` when an FMU lacks the variables",
         choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step")),
+    Key("coupling.interface_damping", "boolean", "", False,
+        "with an interface-inertia split: also move the rotor's instantaneous hub damping (its root "
+        "dampers against the hub, rotor.damping.*) to the fuselage's junction as a lumped damper and "
+        "out of the exchanged hub loads (the same equations; what makes the explicit Jacobi march of "
+        "elastic blades stable, docs/interface-inertia.md)"),
     Key("coupling.mode", "string", "", "periodic",
         "`periodic`: the partition iteration on one period (paper section 3); `transient`: "
         "both FMUs marched in time at a fixed step ([transient] keys, docs/interface-inertia.md)",

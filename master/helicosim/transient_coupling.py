@@ -64,7 +64,8 @@ class _State:
 
 def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-seidel",
           iterations: int = 1, inertia: np.ndarray | None = None, t0: float = 0.0,
-          events=None, limit: float = 1e12, on_step=None, should_stop=None) -> TransientResult:
+          events=None, limit: float = 1e12, on_step=None, should_stop=None,
+          damping: np.ndarray | None = None) -> TransientResult:
     """March `steps` fixed steps of size h; both FMUs initialized in mode "transient".
 
     inertia: the M_rr moved to the fuselage (None: no split), used to report the physical
@@ -93,7 +94,8 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     result = TransientResult(ts, hub, junc, az, 0)
 
     def physical(f_exch, jm):
-        return f_exch - (inertia @ jm[12:18] if inertia is not None else 0.0)
+        return (f_exch - (inertia @ jm[12:18] if inertia is not None else 0.0)
+                - (damping @ jm[6:12] if damping is not None else 0.0))
 
     for k in range(steps):
         t = ts[k]
@@ -218,9 +220,16 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     split, note = interface_inertia.choose(scenario["coupling.interface_inertia"], rotor, fuselage_path)
     if split:
         params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"], h))
+    damped, damping_note = interface_inertia.choose_damping(scenario["coupling.interface_damping"], split,
+                                                            rotor, fuselage_path)
+    if damped:
+        params[contract.ROTOR_DAMPING_REMOVED] = True
     rotor.set_parameters(params)
     rotor.initialize(0.0)
     inertia = interface_inertia.rotor_inertia(rotor) if split else None
+    damping = interface_inertia.rotor_damping(rotor) if damped else None
+    log.metadata("helicosim.interface_damping", {"moved": str(damped), "note": damping_note,
+                                                 "C_inf": json.dumps(damping.tolist() if damped else None)})
     log.metadata("helicosim.interface_inertia", {
         "placement": scenario["coupling.interface_inertia"] if split else "rotor", "note": note,
         "M_rr": json.dumps(inertia.tolist() if split else None)})
@@ -228,6 +237,7 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     fmus.append(fus)
     fus.set_parameters({"mode": "transient", "omega": omega, "harmonics": n,
                         **(interface_inertia.fuselage_parameters(inertia) if split else {}),
+                        **(interface_inertia.fuselage_damping_parameters(damping) if damped else {}),
                         **fuselage_transient_parameters(scenario, fus)})
     fus.initialize(0.0)
     log.metadata("helicosim.transient", {"steps_per_rev": str(spr), "revolutions": str(revs),
@@ -247,7 +257,7 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     events = control_events(scenario["transient.events"], rotor, h,
                             on_set=lambda t, key, value: log.transient_event(t, key, value))
     res = march(rotor, fus, h, steps, order=order, iterations=iterations, inertia=inertia,
-                events=events, on_step=on_step, should_stop=should_stop)
+                events=events, on_step=on_step, should_stop=should_stop, damping=damping)
     wall = time.perf_counter() - t0
     interrupted = bool(res.extra.get("interrupted"))
     done = res.completed == steps and not res.diverged
@@ -289,6 +299,7 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
         "steps_per_rev": spr, "revolutions": revs, "order": order, "iterations": iterations,
         "step": h, "steps_done": res.completed, "diverged": res.diverged, "periodicity": periodicity,
         "interface_inertia": scenario["coupling.interface_inertia"] if split else "rotor",
+        "interface_damping": damped,
         "wall_time": wall, "real_time_factor": res.completed * h / wall if wall > 0 else None,
         "periodic": periodic})
     if summary_path is not None and not interrupted:

@@ -124,6 +124,29 @@ ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous", "step")
 ROTOR_INERTIA_STEP = "hub.inertia_step"        # optional rotor parameter: the step of the "step" inertia [s]
 
 
+# The rotor's instantaneous damping at the hub, C_inf (6x6, symmetric, JUNCTION order: the
+# s^1 coefficient of the hub impedance's high-frequency expansion s^2 M_inst + s C_inf + ...,
+# the blades' root dampers and aerodynamic damping acting against the hub while the blades'
+# inertia holds them): rotor FMU outputs rotor.damping.<a>_<b> (optional), fuselage FMU
+# parameters junction.damping.<a>_<b> (optional: a lumped damper from the junction to ground,
+# default 0). With hub.damping_removed = true the rotor's hub loads exclude -C_inf v_junction,
+# which the fuselage then carries (docs/interface-inertia.md, elastic blades in Jacobi).
+ROTOR_DAMPING_REMOVED = "hub.damping_removed"
+
+
+def rotor_damping_names() -> list[str]:
+    return [f"rotor.damping.{a}_{b}" for a, b in INERTIA_PAIRS]
+
+
+def junction_damping_names() -> list[str]:
+    return [f"junction.damping.{a}_{b}" for a, b in INERTIA_PAIRS]
+
+
+def _damping_unit(a: str, b: str) -> str:
+    rot = sum(c.startswith("r") for c in (a, b))
+    return ("N s/m", "N s", "N m s/rad")[rot]
+
+
 # optional fuselage parameters of the transient march (docs/interface-inertia.md)
 FUSELAGE_TRANSIENT_START = "transient.start"
 FUSELAGE_TRANSIENT_STARTS = ("static", "rest")
@@ -259,6 +282,13 @@ def describe(name: str) -> tuple[str, str] | None:
                         f"({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
             return (f"lumped junction mass (the rotor's inertia moved to the fuselage), R0, entry "
                     f"({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
+        return None
+    if name.startswith(("rotor.damping.", "junction.damping.")) and len(parts) == 3:
+        ab = parts[2].split("_")
+        if len(ab) == 2 and tuple(ab) in INERTIA_PAIRS:
+            who = ("the rotor's instantaneous damping at the hub centre" if parts[0] == "rotor" else
+                   "lumped junction damper to ground (the rotor's damping moved to the fuselage)")
+            return f"{who}, R0, entry ({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _damping_unit(*ab)
         return None
     m = re.fullmatch(r"blade(\d+)\.(periodic\.)?([a-z_]+)(?:\.([a-z0-9_]+))?", name)
     if m and 1 <= int(m.group(1)) <= MAX_BLADES and m.group(3) in BLADE_QUANTITY_MEANING:

@@ -21,11 +21,12 @@ UNITS: dict[str, dict[str, int]] = {
     "N": {"kg": 1, "m": 1, "s": -2}, "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m2": {"kg": 1, "m": 3, "s": -2}, "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.s/m": {"kg": 1, "s": -1}, "N.s": {"kg": 1, "m": 1, "s": -1},
 }
 # the schema's notation -> FMI unit name (names already in FMI notation map to themselves)
 _NOTATION = {"": "1", "N m": "N.m", "N m^2": "N.m2", "kg/m^3": "kg/m3", "N m/rad": "N.m/rad",
              "N m s/rad": "N.m.s/rad", "m/s^2": "m/s2", "rad/s^2": "rad/s2", "kg m": "kg.m",
-             "kg m^2": "kg.m2"}
+             "kg m^2": "kg.m2", "N s/m": "N.s/m", "N s": "N.s"}
 
 
 def fmi_unit(unit: str) -> str:

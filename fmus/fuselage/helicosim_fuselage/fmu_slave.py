@@ -79,6 +79,8 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         self._integrator = None
         self.junction_mass = np.zeros((6, 6))     # lumped junction mass (docs/interface-inertia.md)
         self._applied_mass = np.zeros((6, 6))
+        self.junction_damping = np.zeros((6, 6))  # lumped junction damper (docs/interface-inertia.md)
+        self._applied_damping = np.zeros((6, 6))
 
         setters = {"mode": self._set_mode, "omega": self._set_omega, "harmonics": self._set_harmonics}
         for name, (typ, description) in contract.FUSELAGE_PARAMETERS.items():
@@ -111,6 +113,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
                                      "station acceleration [m/s^2]")
 
         self._register_junction_mass()
+        self._register_junction_damping()
         self._register_transient_options()
 
     # ------------------------------------------------------------------ variables
@@ -126,6 +129,20 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
                 description="lumped junction mass, R0 [kg, kg m, kg m^2]",
                 getter=lambda i=i, j=j: float(self.junction_mass[i, j]), setter=setter))
+
+    def _register_junction_damping(self):
+        """junction.damping.<a>_<b>: a lumped 6x6 damper from the junction to ground, default 0
+        (the rotor's instantaneous hub damping rotor.damping.* when the master moves it to the
+        structure side with the rotor's hub.damping_removed)."""
+        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.junction_damping_names()):
+            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
+
+            def setter(v, i=i, j=j):
+                self.junction_damping[i, j] = self.junction_damping[j, i] = float(v)
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
+                description="lumped junction damper to ground, R0 [N s/m, N s, N m s/rad]",
+                getter=lambda i=i, j=j: float(self.junction_damping[i, j]), setter=setter))
 
     def _register_transient_options(self):
         """transient.start and transient.rho_inf: how the transient march starts and its
@@ -154,6 +171,14 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
                 self._fail("parameter junction.mass.* must be finite")
             self.model.set_junction_mass(self.junction_mass)
             self._applied_mass = self.junction_mass.copy()
+            self._periodic = None
+            if self._integrator is not None:
+                self._integrator._solvers.clear()
+        if not np.array_equal(self._applied_damping, self.junction_damping):
+            if not np.all(np.isfinite(self.junction_damping)):
+                self._fail("parameter junction.damping.* must be finite")
+            self.model.set_junction_damping(self.junction_damping)
+            self._applied_damping = self.junction_damping.copy()
             self._periodic = None
             if self._integrator is not None:
                 self._integrator._solvers.clear()
@@ -248,13 +273,15 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
     # and are kept.
     def _extra_state(self):
         return {"mode": self.mode, "omega": self.omega, "harmonics": self.harmonics,
-                "junction_mass": self.junction_mass.copy(),
+                "junction_mass": self.junction_mass.copy(), "junction_damping": self.junction_damping.copy(),
                 "transient": (self.transient_start, self.transient_rho_inf)}
 
     def _restore_extra(self, extra) -> None:
         self.mode, self.omega, self.harmonics = extra["mode"], extra["omega"], extra["harmonics"]
         if "junction_mass" in extra:
             self.junction_mass = extra["junction_mass"].copy()
+        if "junction_damping" in extra:
+            self.junction_damping = extra["junction_damping"].copy()
         if "transient" in extra:
             self.transient_start, self.transient_rho_inf = extra["transient"]
         if self._integrator is not None:      # re-sync the Newmark integrator with `_s`

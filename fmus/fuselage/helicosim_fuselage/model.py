@@ -420,6 +420,22 @@ class FuselageModel:
         self.M_junction = (b @ sp.csc_matrix(0.5 * (mass6 + mass6.T)) @ b.T).tocsc()
         self._inertia = (self.M + self.M_junction).tocsc() if self.M_junction.nnz else None
 
+    def set_junction_damping(self, damping6: np.ndarray) -> None:
+        """A lumped 6x6 damper from the junction to ground (x..rz, R0), e.g. the rotor's
+        instantaneous hub damping moved to the structure side (docs/interface-inertia.md:
+        elastic blades in a Jacobi march). It adds B damping6 B^T to the damping of the dynamic
+        stiffness and of the Newmark march; the rotor's exchanged loads then carry
+        + damping6 v_junction, so the coupled equations are unchanged (at the mean, w = 0, it
+        does nothing; the rigid-body modes, trim and inertia relief are the airframe's)."""
+        damping6 = np.asarray(damping6, dtype=float)
+        if damping6.shape != (6, 6) or not np.all(np.isfinite(damping6)):
+            raise ValueError("the junction damping must be a finite 6x6 matrix")
+        if not hasattr(self, "_C_airframe"):
+            self._C_airframe = self.C
+        b = sp.csc_matrix(self.B)
+        self.C_junction = (b @ sp.csc_matrix(0.5 * (damping6 + damping6.T)) @ b.T).tocsc()
+        self.C = (self._C_airframe + self.C_junction).tocsc()
+
     def inertia(self):
         """The mass matrix that multiplies the acceleration: M + the lumped junction mass."""
         return self.M if getattr(self, "_inertia", None) is None else self._inertia

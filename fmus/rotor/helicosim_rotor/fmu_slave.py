@@ -26,7 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, metadata, slave_state
-from .hub_inertia import effective_inertia, model_inertia, step_inertia
+from .hub_inertia import effective_inertia, instantaneous_damping, model_inertia, step_inertia
 from .kinematics import HubMotion
 from .parameters import BY_NAME, KEYS, start_values, validate
 from .rotor import RotorModel
@@ -69,6 +69,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
             "inertia_removed": False,           # hub loads without -M_rr a_junction
             "inertia_model": "rigid-body",      # which inertia: hub_inertia.py
             "inertia_step": 0.0,                # the step of the "step" inertia (0: the rotor's own)
+            "damping": np.zeros((6, 6)),        # C_inf (hub_inertia.instantaneous_damping)
+            "damping_removed": False,           # hub loads without -C_inf v_junction
         }
         self._model = None
         self._model_state = None            # a restored model state waiting for the model
@@ -169,6 +171,27 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
                 name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
                 description="the rotor's inertia about the hub centre (hub.inertia_model), R0 [kg, kg m, kg m^2]",
                 getter=lambda i=i, j=j: float(s["inertia"][i, j])))
+        self._register_damping()
+
+    def _register_damping(self):
+        """rotor.damping.<a>_<b> outputs and the hub.damping_removed parameter: the rotor's
+        instantaneous damping C_inf moved to the fuselage (hub_inertia.instantaneous_damping,
+        docs/interface-inertia.md)."""
+        s = self._s
+        self.register_variable(Boolean(
+            contract.ROTOR_DAMPING_REMOVED, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=False,
+            description="true: the rotor computes its instantaneous hub damping C_inf at initialization "
+                        "(outputs rotor.damping.*) and its hub loads exclude -C_inf v_junction (the "
+                        "fuselage carries C_inf at the junction: junction.damping.*)",
+            getter=lambda: bool(s["damping_removed"]),
+            setter=lambda v: s.__setitem__("damping_removed", bool(v))))
+        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_damping_names()):
+            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
+                description="the rotor's instantaneous damping at the hub centre, R0 (0 unless hub.damping_removed)",
+                getter=lambda i=i, j=j: float(s["damping"][i, j])))
 
     def _describe(self, name):
         """(description, unit) of a rotor parameter: its schema key (metadata.Described)."""
@@ -212,6 +235,7 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
             else:
                 s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
                                 effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
+            s["damping"] = instantaneous_damping(mdl) if s["damping_removed"] else np.zeros((6, 6))
             if self._model_state is not None:
                 self._model.set_state(self._model_state)
                 self._model_state = None
@@ -262,6 +286,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         loads = sol.hub_loads
         if s["inertia_removed"]:        # + M_rr a_junction: the term the fuselage carries
             loads = loads + s["inertia"] @ fourier.derivative(fourier.unpack(s["j_periodic"], m.N), m.omega, 2)
+        if s["damping_removed"]:        # + C_inf v_junction: the damper the fuselage carries
+            loads = loads + s["damping"] @ fourier.derivative(fourier.unpack(s["j_periodic"], m.N), m.omega, 1)
         s["hub_periodic"][:] = fourier.pack(loads)
         s["blade_periodic"][:] = 0.0
         s["blade_periodic"][:m.nb] = fourier.pack(sol.blades)
@@ -308,6 +334,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         dF = (J @ flat[cols]).reshape(6, -1)
         if s["inertia_removed"]:        # the exchanged loads carry + M a_junction
             dF = dF + s["inertia"] @ fourier.derivative(seed_n, m.omega, 2)
+        if s["damping_removed"]:
+            dF = dF + s["damping"] @ fourier.derivative(seed_n, m.omega, 1)
         dF = fourier.pack(dF)
         return [float(dF[out[vr]]) for vr in unknowns]
 
@@ -355,7 +383,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         finally:
             m.transient = None
         if np.all(np.isfinite(out["loads"])):
-            s["hub"][:] = out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
+            s["hub"][:] = (out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
+                          + (s["damping"] @ s["j_vel"] if s["damping_removed"] else 0.0))
 
     def _transient_step(self, t: float, h: float):
         s, m = self._s, self._model
@@ -366,7 +395,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         out = m.transient_outputs(hub)
         if not np.all(np.isfinite(out["loads"])):
             self._fail(f"transient rotor response diverged at t={t + h:.6g} s")
-        s["hub"][:] = out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
+        s["hub"][:] = (out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
+                          + (s["damping"] @ s["j_vel"] if s["damping_removed"] else 0.0))
         s["blade"][:] = 0.0
         for i, q in enumerate(OBSERVABLES):
             s["blade"][: m.nb, i] = out["observables"][q]

@@ -134,6 +134,8 @@ def effective_inertia(model, frequency: float | None = None, samples: int | None
     if samples is None:
         samples = 1 if model.nb >= 3 else 8
     blade, nb = model.blade, model.nb
+    if frequency is None:       # the transient's blade (quasi-static DOFs: blade/quasi_static.py)
+        blade = getattr(model, "transient_blade", blade)
     n = blade.ndof
     M = model_inertia(model)
     if n == 0:
@@ -161,10 +163,16 @@ def effective_inertia(model, frequency: float | None = None, samples: int | None
                 qk[k, j] = 1.0
                 D[k, :, j] = -(model._loads_R0(z, z, qk, env0) - L0)
         A = Mbb
+        kept = np.arange(n)
         if frequency is not None:
             Kbb = complex_step.columns(lambda e: blade.residual(z + e, z, z, env0)[0], n)
             A = Mbb - Kbb / float(frequency) ** 2
-        out += M - sum(D[k] @ np.linalg.solve(A[k], C[k]) for k in range(nb))
+        elif getattr(blade, "mask", None) is not None:
+            # quasi-static DOFs carry no relative inertia: the instantaneous response is that
+            # of the massive DOFs (the masked ones move with the hub, their mass in M_rr)
+            kept = np.where(~blade.mask)[0]
+        sub = np.ix_(kept, kept)
+        out += M - sum(D[k][:, kept] @ np.linalg.solve(A[k][sub], C[k][kept]) for k in range(nb))
     out /= samples
     return 0.5 * (out + out.T)
 
@@ -202,4 +210,73 @@ def step_inertia(model, h: float | None = None, da: float = 1.0) -> np.ndarray:
         out = np.stack([-(loads(da * e) - loads(-da * e)) / (2.0 * da) for e in np.eye(6)], -1)
     finally:
         model.transient = saved
+    return 0.5 * (out + out.T)
+
+
+def instantaneous_damping(model, eps: float = 1e-6) -> np.ndarray:
+    """The rotor's INSTANTANEOUS DAMPING at the hub centre, C_inf (R0, symmetric 6x6;
+    docs/interface-inertia.md, elastic blades in Jacobi): the s^1 coefficient of the
+    high-frequency expansion of the hub impedance Z(s) (hub loads = -Z(s) u_junction),
+
+        Z(s) = s^2 M_inst + s C_inf + O(1),
+
+    of the blades linearized at the transient march's start state (quasi-static equilibrium,
+    hub still; the transient's blade, quasi-static DOFs included). For blade k with the blade
+    equations Cm qdd + B qd + A q = -(Ra a + Rv v) (the hub's acceleration and velocity
+    forcing, R = dR/d.) and its loads L = Pa a + Pv v + La qdd + Lv qd + ...:
+    q = -(s^2 Cm + s B + A)^-1 (s^2 Ra + s Rv) u, expanded in 1/s with Mi = Cm^-1,
+
+        M_inst = -(Pa - La Mi Ra),
+        C_inf  = -(Pv - La Mi Rv - Lv Mi Ra + La Mi B Mi Ra),
+
+    summed over the blades. It is what the hub feels within a step from what the blades'
+    inertia holds still while the hub moves: the root dampers (the lag damper of a soft
+    in-plane rotor: about 3 c_lag in yaw), the aerodynamic damping. An explicit Jacobi
+    coupling fed this damping with a step's delay on a light hub (the shipped rotor's lag
+    dampers, 7500 N m s/rad against the hub's 4 kg m^2: c h / J = 4.6 at 64 steps/rev)
+    grows; carried by the fuselage (implicitly, junction.damping.*) it does not. Any
+    constant matrix moved leaves the coupled equations unchanged (the exchanged loads carry
+    + C v_junction), so the approximations (frozen at t = 0, fixed frame, symmetrized,
+    forward differences of step eps) only change how stable the explicit march is. The
+    instantaneous inertia M_inst from the same expansion is effective_inertia(model, None)."""
+    blade, nb = model.transient_blade, model.nb
+    n = blade.ndof
+    if n == 0:
+        return np.zeros((6, 6))
+    saved = model.transient
+    model.start_transient(0.0, hub=HubMotion.still())
+    q0, lam = model.transient["q"].copy(), model.transient["lambda0"]
+    model.transient = saved
+    z = np.zeros((nb, n))
+    keep = ~np.asarray(getattr(blade, "mask", np.zeros(n, bool)), bool)
+
+    def rl(qd, qdd, vel6=np.zeros(6), acc6=np.zeros(6)):
+        hub = HubMotion(np.zeros(3), np.zeros(3), vel6[:3], vel6[3:], acc6[:3], acc6[3:])
+        env = model.environment(np.asarray(0.0), hub, lam)
+        return np.real(blade.residual(q0, qd, qdd, env)[0]), model._loads_R0(q0, qd, qdd, env, blade)
+
+    R0, L0 = rl(z, z)
+    Rv = np.stack([(rl(z, z, vel6=eps * e)[0] - R0) / eps for e in np.eye(6)], -1)     # (nb, n, 6)
+    Ra = np.stack([(rl(z, z, acc6=eps * e)[0] - R0) / eps for e in np.eye(6)], -1)
+    Pv = np.stack([(rl(z, z, vel6=eps * e)[1] - L0) / eps for e in np.eye(6)], -1)      # (6, 6)
+    env0 = model.environment(np.asarray(0.0), HubMotion.still(), lam)
+    out = -Pv
+    for k in range(nb):
+        if hasattr(blade, "jacobians"):
+            blocks = blade.jacobians(q0, z, z, env0)[0]
+            B, Cm = blocks[1][k], blocks[2][k]
+        else:
+            from . import complex_step
+            B = complex_step.columns(lambda e: blade.residual(q0, z + e, z, env0)[0], n)[k]
+            Cm = complex_step.columns(lambda e: blade.residual(q0, z, z + e, env0)[0], n)[k]
+        La, Lv = np.zeros((6, n)), np.zeros((6, n))
+        for j in range(n):
+            d = z.copy()
+            d[k, j] = eps
+            Lv[:, j] = (rl(d, z)[1] - L0) / eps
+            La[:, j] = (rl(z, d)[1] - L0) / eps
+        kk = np.where(keep)[0]
+        Mi = np.zeros((n, n))
+        Mi[np.ix_(kk, kk)] = np.linalg.inv(Cm[np.ix_(kk, kk)])
+        out = out + La @ Mi @ Rv[k] + Lv @ Mi @ Ra[k] - La @ Mi @ B @ Mi @ Ra[k]
     return 0.5 * (out + out.T)

@@ -189,6 +189,11 @@ KEYS: tuple[Key, ...] = (
         "transient mode: spectral radius at infinite frequency of the blades' generalized-alpha march "
         "(1: no numerical damping; lower damps the steps' high frequencies: 0.3 makes the explicit "
         "coupling of elastic blades stable, docs/interface-inertia.md)", check=between(0.0, 1.0)),
+    Key("solver.quasi_static", "string", "", "none",
+        "transient mode: blade DOFs marched without their relative-acceleration inertia. `axial`: the "
+        "elastic blade's extension DOFs (their modes lie far above a coupling step's band; "
+        "docs/interface-inertia.md); `none`: the full model. The periodic mode ignores it",
+        choices=("none", "axial")),
 )
 BY_NAME: dict[str, Key] = {k.path: k for k in KEYS}
 

@@ -118,6 +118,13 @@ class RotorModel:
             # air relative to the helicopter: x aft, down through a forward-tilted disk
             air_velocity_R0=np.array([V * np.cos(aF), 0.0, -V * np.sin(aF)]))
         self.blade = build_blade(p)
+        # the transient march's blade: with solver.quasi_static = "axial", the axial DOFs
+        # without relative-acceleration inertia (blade/quasi_static.py); the periodic mode
+        # always uses self.blade
+        self.transient_blade = self.blade
+        if p.get("solver.quasi_static", "none") == "axial":
+            from .blade.quasi_static import QuasiStaticBlade, axial_mask
+            self.transient_blade = QuasiStaticBlade(self.blade, axial_mask(self.blade))
         self.nt = blade_symmetry.grid_size(p["solver.steps_per_rev"], self.nb)
         self._warm = None               # (q, lambda0) of the last periodic solution
         self._preconditioners = {}      # kept GMRES preconditioners, per number of solved blades
@@ -176,16 +183,16 @@ class RotorModel:
         d2 = w * w * fourier.evaluate(junction, psi, 2).T
         return HubMotion(d0[:, :3], d0[:, 3:], d1[:, :3], d1[:, 3:], d2[:, :3], d2[:, 3:])
 
-    def _loads_R0(self, q, qd, qdd, env) -> np.ndarray:
+    def _loads_R0(self, q, qd, qdd, env, blade=None) -> np.ndarray:
         """Hub loads summed over blades, R0, shape sample-shape-without-blades + (6,)."""
-        L = self.blade.loads(q, qd, qdd, env)
+        L = (self.blade if blade is None else blade).loads(q, qd, qdd, env)
         E = env.frame.E
         F = np.einsum("...ij,...j->...i", E, L.force).sum(axis=0)
         M = np.einsum("...ij,...j->...i", E, L.moment).sum(axis=0)
         return np.concatenate([F, M], axis=-1)
 
-    def _observables(self, q, qd, qdd, env) -> dict:
-        obs = self.blade.observables(q, qd, qdd, env)
+    def _observables(self, q, qd, qdd, env, blade=None) -> dict:
+        obs = (self.blade if blade is None else blade).observables(q, qd, qdd, env)
         shape = np.shape(env.psi)
         return {name: np.asarray(obs.get(name, np.zeros(shape)), dtype=float)
                 for name in contract.BLADE_QUANTITIES}
@@ -321,6 +328,7 @@ class RotorModel:
             self.start_transient(t, hub=hub)
             st = self.transient
         integrator = GeneralizedAlpha(st["rho_inf"])
+        blade = self.transient_blade
         dt_max = 2.0 * np.pi / (self.omega * self.p["solver.steps_per_rev"])
         nsub = max(1, int(np.ceil(h / dt_max - 1e-9)))
         dt = h / nsub
@@ -329,20 +337,20 @@ class RotorModel:
             env = self.environment(np.asarray(tt + dt), hub, st["lambda0"])
 
             def residual(q, qd, qdd):
-                R, _ = self.blade.residual(q, qd, qdd, env)
+                R, _ = blade.residual(q, qd, qdd, env)
                 return R
 
             jac = None
-            if hasattr(self.blade, "jacobians"):
+            if hasattr(blade, "jacobians"):
                 def jac(q, qd, qdd):
-                    return self.blade.jacobians(q, qd, qdd, env)[0]
+                    return blade.jacobians(q, qd, qdd, env)[0]
             st["q"], st["qd"], st["qdd"], st["a"], _ = integrator.step(
                 residual, st["q"], st["qd"], st["qdd"], st["a"], dt, tol=self.p["solver.newton_tolerance"],
                 jacobians=jac)
             if self.inflow.iterated:
                 # Pitt-Peters uniform dynamic inflow: (8/3pi)/Omega dlambda/dt = C_T - 2 V lambda,
                 # whose equilibrium is the momentum balance of the periodic solver
-                _, thrust = self.blade.residual(st["q"], st["qd"], st["qdd"], env)
+                _, thrust = blade.residual(st["q"], st["qd"], st["qdd"], env)
                 CT = float(np.sum(np.real(thrust))) / self.context.thrust_scale
                 g = float(np.real(self.inflow.momentum_residual(st["lambda0"], CT)))
                 st["lambda0"] -= dt * self.omega * (3.0 * np.pi / 8.0) * g
@@ -352,9 +360,10 @@ class RotorModel:
     def transient_outputs(self, hub: HubMotion) -> dict:
         st = self.transient
         env = self.environment(np.asarray(st["t"]), hub, st["lambda0"])
-        loads = self._loads_R0(st["q"], st["qd"], st["qdd"], env)
-        _, thrust = self.blade.residual(st["q"], st["qd"], st["qdd"], env)
-        obs = self._observables(st["q"], st["qd"], st["qdd"], env)
+        blade = self.transient_blade
+        loads = self._loads_R0(st["q"], st["qd"], st["qdd"], env, blade)
+        _, thrust = blade.residual(st["q"], st["qd"], st["qdd"], env)
+        obs = self._observables(st["q"], st["qd"], st["qdd"], env, blade)
         return {"loads": loads, "thrust": float(np.sum(np.real(thrust))), "lambda_i": float(st["lambda0"]),
                 "observables": obs, "azimuth": float(np.mod(self.omega * st["t"], 2 * np.pi))}
 
