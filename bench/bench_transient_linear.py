@@ -143,6 +143,39 @@ def coupled_maps(D, NR, AF, Ju, passes=(2, 3)):
     return out
 
 
+def rotated(D, NR, angle):
+    """The rotor's step map at azimuth `angle` from the one at 0: the hub-motion inputs and the
+    hub-load outputs turned about z (the rotor's hub response is that of the rotor at 0 seen
+    in a frame turned by `angle`: exact for identical blades in axisymmetric flight, hover,
+    whatever the number of blades; the blade states are in their own rotating frames)."""
+    c, s_ = np.cos(angle), np.sin(angle)
+    r3 = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+    Ru, Rf = np.kron(np.eye(6), r3), np.kron(np.eye(2), r3)
+    out = D.copy()
+    out[:NR, NR:] = D[:NR, NR:] @ Ru.T
+    out[NR:, :NR] = Rf @ D[NR:, :NR]
+    out[NR:, NR:] = Rf @ D[NR:, NR:] @ Ru.T
+    return out
+
+
+def revolution_radii(D, NR, AF, Ju, spr, passes=(2, 3)):
+    """{map: (|z| per step, 0)} of the product of the spr step maps of one revolution (the
+    monodromy of the time-periodic coupled system: the rotor turns 2 pi / spr a step while the
+    fuselage stays), |z|^(1/spr) of its largest eigenvalue other than the neutral ones. The
+    frozen map at azimuth 0 (`radius`) misses what the turning does to the in-plane coupling
+    (a fixed-frame in-plane mode at w is seen at w +- Omega by the blades)."""
+    prod = None
+    for k in range(spr):
+        maps = coupled_maps(rotated(D, NR, 2 * np.pi * k / spr), NR, AF, Ju, passes)
+        prod = maps if prod is None else {n: maps[n] @ prod[n] for n in maps}
+    out = {}
+    for n, P in prod.items():
+        w = np.linalg.eigvals(P)
+        w = w[np.abs(w - 1.0) > 1e-6]
+        out[n] = (float(np.max(np.abs(w)) ** (1.0 / spr)), float("nan"))
+    return out
+
+
 def radius(J, spr):
     """(|z|, frequency per rev) of the largest eigenvalue other than the neutral z = 1."""
     w = np.linalg.eigvals(J)
@@ -171,7 +204,10 @@ def main(argv=None):
     ap.add_argument("--rho-fuselage", default="0.3", help="the fuselage's transient.rho_inf (comma list)")
     ap.add_argument("--inertia", default="instantaneous,step",
                     help="the inertia on the fuselage (comma list): instantaneous, step, rigid-body (M_rr), "
-                           "effective@F (M_eff at F per rev)")
+                           "effective@F (M_eff at F per rev), step@F (the step inertia over F coupling steps)")
+    ap.add_argument("--revolution", action="store_true",
+                    help="also the per-step radius of the product of one revolution's step maps (the rotor "
+                         "turned 2 pi / spr a step: what decides the in-plane modes; revolution_radii)")
     ap.add_argument("--damping", default="none",
                     help="the damping on the fuselage (comma list): none, instantaneous (C_inf: "
                            "coupling.interface_damping)")
@@ -194,24 +230,32 @@ def main(argv=None):
                 choices = {"instantaneous": Minst, "step": Mstep, "rigid-body": meta["Mrr"]}
                 for name in a.inertia.split(","):
                     if name.startswith("effective@"):    # M_eff at a frequency (per rev)
-                          from helicosim_rotor.hub_inertia import effective_inertia
-                          M = effective_inertia(meta["model"], float(name[10:]) * meta["omega"])
+                        from helicosim_rotor.hub_inertia import effective_inertia
+                        M = effective_inertia(meta["model"], float(name[10:]) * meta["omega"])
+                    elif name.startswith("step@"):       # the step inertia over a fraction of the step
+                        from helicosim_rotor.hub_inertia import step_inertia
+                        M = step_inertia(meta["model"], meta["h"] * float(name[5:]))
                     else:
-                          M = choices[name]
+                        M = choices[name]
                     for dname in a.damping.split(","):
                         C = meta["Cinf"] if dname == "instantaneous" else None
                         AF, Ju = fuselage_map(meta["airframe"], M, rf, meta["h"], C)
                         maps = coupled_maps(with_inertia(D, NR, Minst, M, C), NR, AF, Ju)
                         res = {k: radius(J, spr) for k, J in maps.items()}
+                        rev = (revolution_radii(with_inertia(D, NR, Minst, M, C), NR, AF, Ju, spr, passes=())
+                               if a.revolution else None)
                         rows.append({"steps_per_rev": spr, "rho_rotor": rr, "rho_fuselage": rf, "inertia": name,
                                      "damping": dname, "overrides": overrides, "radius": res,
+                                     "revolution_radius": ({k: v[0] for k, v in rev.items()} if rev else None),
                                      "one_step_acc_feedthrough_diag": np.diag(with_inertia(D, NR, Minst, M)[NR:, NR + 12:]).tolist(),
                                      "M_diag": np.diag(M).tolist(),
                                      "C_diag": (np.diag(C).tolist() if C is not None else None),
                                      "seconds": time.perf_counter() - t0})
                         print(f"{spr:>4} {rr:>9} {rf:>7} {name:>13} {dname:>13}  "
                               + "  ".join(f"{res[k][0]:7.4f} @{res[k][1]:5.2f}/rev" for k in
-                                          ("gauss-seidel", "jacobi", "GS x2", "GS x3", "implicit", "rotor alone")),
+                                          ("gauss-seidel", "jacobi", "GS x2", "GS x3", "implicit", "rotor alone"))
+                            + (("   revolution: " + "  ".join(f"{k} {rev[k][0]:.5f}" for k in
+                                                              ("gauss-seidel", "jacobi", "implicit"))) if rev else ""),
                               flush=True)
     Path(a.out).write_text(json.dumps(rows, indent=1) + "\n")
     print(f"wrote {a.out}")

@@ -104,6 +104,11 @@ MASTER_KEYS: tuple[Key, ...] = (
         "the fuselage FMU's numerical damping in the march (its parameter transient.rho_inf: "
         "spectral radius at infinite frequency, 1 = none); 0.3 keeps Jacobi stable at 32-64 steps/rev "
         "(docs/interface-inertia.md)", check=between(0.0, 1.0)),
+    Key("transient.inertia_step_fraction", "real", "", 1.0,
+        "with coupling.interface_inertia = `fuselage-step`: the step of the rotor's step inertia "
+        "(hub.inertia_step) as a fraction of the coupling step; 0.25 with coupling.interface_damping "
+        "makes elastic blades stable in Jacobi at 32-64 steps/rev (docs/interface-inertia.md)",
+        check=between(0.0, 1.0)),
     Key("transient.compare_periodic", "boolean", "", False,
         "after the march, also run the periodic partition iteration of the same scenario and report "
         "the difference of the last revolution's hub-load harmonics to it (summary: transient.periodic)"),

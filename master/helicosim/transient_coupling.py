@@ -219,7 +219,8 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     params = {"mode": "transient", **rotor_parameters(scenario)}
     split, note = interface_inertia.choose(scenario["coupling.interface_inertia"], rotor, fuselage_path)
     if split:
-        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"], h))
+        params.update(interface_inertia.rotor_parameters(scenario["coupling.interface_inertia"],
+                                                         h * scenario["transient.inertia_step_fraction"]))
     damped, damping_note = interface_inertia.choose_damping(scenario["coupling.interface_damping"], split,
                                                             rotor, fuselage_path)
     if damped:
