@@ -15,13 +15,23 @@ step (NewmarkIntegrator, linear) by unit columns. The coupled one-step maps are 
 
 and their spectral radii (the largest eigenvalue magnitude other than the grounded airframe's
 unused trim integrals, |z| = 1 at 0/rev) say whether the march grows: > 1 grows by that
-factor per step. Frozen at t = 0: the rotor turns 1/spr of a revolution per step and the
-growing modes found grow by 7-26 % per step, so the frozen map is indicative; the nonlinear
-FMU marches of docs/interface-inertia.md confirm each verdict.
+factor per step. Frozen at t = 0: the rotor turns 1/spr of a revolution per step; the frozen
+map is right for the axisymmetric (yaw, vertical) modes and the blade modes, but it misses
+what the turning does to the in-plane coupling. `--revolution` adds the per-step radius of
+the product of one revolution's maps, each the map at 0 with the rotor's hub inputs and
+outputs turned by its azimuth (`revolution_radii`: exact for identical blades in hover),
+which reproduces the FMU marches' growth (docs/interface-inertia.md, the damping split).
+
+Candidates: `--inertia` instantaneous, step (the full coupling step), step@F (F coupling
+steps), rigid-body, effective@F (M_eff at F per rev); `--damping instantaneous` moves the
+rotor's instantaneous hub damping C_inf (coupling.interface_damping); `--set
+solver.quasi_static=axial` marches the axial DOFs without relative inertia.
 
     python bench/bench_transient_linear.py                         # elastic, 4 elements, 64 steps/rev, rho_inf 0.9 and 0.3
     python bench/bench_transient_linear.py --spr 32,64,128 --rho-rotor 0.3
     python bench/bench_transient_linear.py --set rotor.blade.model=rigid --set rotor.root.locked=lag,pitch --set rotor.root.flap_stiffness=0
+    python bench/bench_transient_linear.py --spr 32,64 --rho-rotor 0.3,0.9 --inertia instantaneous,step,step@0.25 \
+        --damping none,instantaneous --revolution --out bench/results/transient_linear_damping.json
 
 Prints one row per case; writes bench/results/transient_linear.json. About 50 s per
 (steps/rev, rotor rho_inf) for the 4-element blade (469 rotor states), on a loaded machine.
