@@ -91,18 +91,24 @@ def test_rotor_fmu_removes_exactly_the_damping_term(rotor_fmu):
     assert np.max(np.abs(hub[True] - hub[False] - C[True] @ vel)) <= 1e-9 * np.max(np.abs(C[True] @ vel))
 
 
-def test_periodic_answer_unchanged_by_the_damping_split(fmu_dir, tmp_path):
+@pytest.mark.parametrize("path, overrides", [
+    pytest.param("scenarios/hover-rigid.toml", ["rotor.root.flap_damping=2000"], id="hover-rigid-flap-damper"),
+    pytest.param("scenarios/hover-shaft-only.toml", ["rotor.blade.elements=4", "solver.steps_per_rev=24"],
+                 id="hover-shaft-only-elastic", marks=pytest.mark.slow),
+])
+def test_periodic_answer_unchanged_by_the_damping_split(path, overrides, fmu_dir, tmp_path):
     # the same coupled equations (the damper moved from the rotor's hub loads to the
-    # fuselage's junction): hover-rigid with a flap damper, converged to 1e-12 as in
-    # test_interface_inertia.py; with the instantaneous inertia and damping on the fuselage
-    # against everything in the rotor: hub loads and junction motion to 1e-9 of their scale
+    # fuselage's junction), converged to 1e-12 as in test_interface_inertia.py; with the
+    # instantaneous inertia and damping on the fuselage against everything in the rotor: hub
+    # loads and junction motion to 1e-9 of their scale (hover-rigid with a flap damper; the
+    # elastic blade with its lag dampers, slow)
     runs = {}
-    common = ["rotor.root.flap_damping=2000", "coupling.tolerance=1e-12", "coupling.max_iterations=150",
-              "coupling.acceleration=iqn-ils", "solver.newton_tolerance=1e-13"]
+    common = list(overrides) + ["coupling.tolerance=1e-12", "coupling.max_iterations=150",
+                                "coupling.acceleration=iqn-ils", "solver.newton_tolerance=1e-13"]
     for name, sets in (("rotor", ["coupling.interface_inertia=rotor"]),
                        ("fuselage", ["coupling.interface_inertia=fuselage-instantaneous",
                                      "coupling.interface_damping=true"])):
-        runs[name] = helicosim.run(REPO / "scenarios" / "hover-rigid.toml", common + sets,
+        runs[name] = helicosim.run(REPO / path, common + sets,
                                    mcap=tmp_path / f"{name}.mcap", fmu_dir=fmu_dir)
         assert runs[name].converged, runs[name].message
     a, b = runs["rotor"], runs["fuselage"]
