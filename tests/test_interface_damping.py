@@ -183,3 +183,22 @@ def test_elastic_jacobi_fmu_march_is_stable(fmu_dir, tmp_path):
     assert max(tr["periodic"]["hub_loads_difference"].values()) < 1e-2, tr["periodic"]
     r = helicosim.run(sc, sets, mcap=tmp_path / "u.mcap", fmu_dir=fmu_dir)
     assert not r.converged
+
+
+def test_quasi_static_axial_dofs_move_their_mass_with_the_hub():
+    # solver.quasi_static = "axial" (transient only): the elastic blade's extension DOFs lose
+    # their relative inertia, so in a sudden in-plane hub acceleration each blade's mass follows
+    # the hub radially (the tangential part hangs on the lag hinge): the instantaneous x, y
+    # inertia becomes sum cos^2 psi_k = 3/2 of one blade's mass (M_rr x / 3), against 0.91 kg
+    # with the axial DOFs free; 1 % (the hinge offset's small tangential share). The
+    # periodic mode ignores the option: the same periodic solution to round-off.
+    from helicosim_rotor.hub_inertia import effective_inertia, model_inertia
+    m, _ = _model(["rotor.blade.elements=4", "solver.quasi_static=axial"])
+    blade_mass = model_inertia(m)[0, 0] / 3
+    Mi = effective_inertia(m, None)
+    assert Mi[0, 0] == pytest.approx(1.5 * blade_mass, rel=0.01) and Mi[1, 1] == pytest.approx(Mi[0, 0])
+    free, _ = _model(["rotor.blade.elements=4"])
+    assert effective_inertia(free, None)[0, 0] < 1.0
+    a, b = m.solve_periodic(), free.solve_periodic()
+    assert a.success and b.success
+    assert np.max(np.abs(a.hub_loads - b.hub_loads)) <= 1e-12 * np.max(np.abs(b.hub_loads))
