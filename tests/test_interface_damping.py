@@ -137,6 +137,23 @@ def _bench():
     return mod
 
 
+def test_elastic_jacobi_linear_revolution_map_two_elements():
+    # CI-sized (about 20 s): elastic blades of 2 elements, shaft-only, 32 steps/rev, rotor and
+    # fuselage rho_inf 0.3, the instantaneous inertia on the fuselage. The per-step radius of
+    # one revolution's map: Jacobi grows without the damping split (measured 1.79 a step)
+    # and is stable with it (0.9937, the physical 0.41/rev mode; Gauss-Seidel 0.9953)
+    b = _bench()
+    D, meta = b.rotor_jacobian(SHAFT, ["rotor.blade.elements=2"], 32, 0.3)
+    NR, Minst, C = meta["NR"], meta["Minst"], meta["Cinf"]
+    out = {}
+    for name, Cj in (("undamped", None), ("damped", C)):
+        AF, Ju = b.fuselage_map(meta["airframe"], Minst, 0.3, meta["h"], Cj)
+        out[name] = b.revolution_radii(b.with_inertia(D, NR, Minst, Minst, Cj), NR, AF, Ju, 32, passes=())
+    assert out["undamped"]["jacobi"][0] > 1.5, out["undamped"]
+    assert out["damped"]["jacobi"][0] < 0.999 and out["damped"]["gauss-seidel"][0] < 0.999, out["damped"]
+    assert out["damped"]["implicit"][0] < 1.0
+
+
 @pytest.mark.slow
 def test_elastic_jacobi_linear_revolution_map():
     # elastic blades (4 elements), shaft-only, 64 steps/rev, rotor and fuselage rho_inf 0.3
