@@ -86,6 +86,10 @@ def fuselage_table_markdown() -> str:
          "lumped 6x6 junction mass (the rotor's inertia moved to the structure side, "
          "[interface-inertia.md](interface-inertia.md)); without them the master keeps the "
          "inertia in the rotor's hub loads [kg, kg m, kg m^2]"),
+        (f"optional: `junction.damping.<a>_<b>`, the same {len(c.INERTIA_PAIRS)} pairs", "Real", "parameter", par,
+         "lumped 6x6 junction damper to ground (the rotor's instantaneous hub damping moved to the "
+         "structure side, coupling.interface_damping); without them the master keeps the damping in "
+         "the rotor's hub loads [N s/m, N s, N m s/rad]"),
     ]
     lines = ["| variables | type | causality | variability | meaning [unit] |", "|---|---|---|---|---|"]
     lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in rows]
