@@ -18,7 +18,8 @@ Usage:
         [--stop T] [--step H] [--csv OUT.csv] [--record rotor.hub.Fz ...]
 
 It prints the last rotor revolution's mean and 3/rev amplitude of the physical hub force Fz
-(hub.Fz - (M_rr junction.acc)_z, M_rr from resources/helicosim-export.json) and, with
+(hub.Fz - (M_rr junction.acc + C_inf junction.vel)_z, M_rr and, for elastic blades, C_inf from
+resources/helicosim-export.json) and, with
 --csv, writes every recorded variable (default: every connected output) at every step.
 Needs only fmpy and numpy (and the FMUs' Python: numpy, scipy).
 """
@@ -166,7 +167,11 @@ def last_revolution_fz(result: dict, info: dict) -> tuple[float, float]:
     M = np.array(info["M_rr"])
     hub = np.stack([result[f"rotor.hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")], axis=1)
     acc = np.stack([result[f"fuselage.junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")], axis=1)
-    fz = (hub - acc @ M.T)[:, 2]
+    phys = hub - acc @ M.T
+    if info.get("C_inf") is not None:      # elastic blades: the rotor's hub damping on the fuselage too
+        vel = np.stack([result[f"fuselage.junction.vel.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")], axis=1)
+        phys = phys - vel @ np.array(info["C_inf"]).T
+    fz = phys[:, 2]
     spr = info["steps_per_rev"]
     last = fz[-spr:]
     c = np.fft.rfft(last) / spr

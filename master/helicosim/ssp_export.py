@@ -22,6 +22,16 @@ parameters (as `cosim run` does) and written as the fuselage's junction.mass.* v
 exchanged hub.<L> then exclude -M_rr a_junction: the physical hub loads are
 hub.<L> - (M_rr a_junction)_L (helicosim-export.json has M_rr).
 
+Elastic blades get the recipe that makes their explicit (Jacobi or Gauss-Seidel) march
+stable at 16-64 steps/rev (docs/interface-inertia.md, "the damping split"), each setting
+printed as a note where it replaces the scenario's: the "fuselage-step" placement with the
+step inertia taken over 1/256 of a revolution (hub.inertia_step; the scenario's
+transient.inertia_step_fraction if it is not the default 1), the rotor's instantaneous hub
+damping C_inf moved to the fuselage (hub.damping_removed, junction.damping.* = the rotor's
+rotor.damping.*: also with coupling.interface_damping = true on rigid blades) and the
+rotor's numerical damping solver.rho_inf = 0.3 (if the scenario's is larger). The physical
+hub loads are then hub.<L> - (M_rr a_junction + C_inf v_junction)_L.
+
 The SSP cannot choose the coupling order: libcosim's and ecos's fixed-step masters are
 Jacobi (every FMU steps with the others' outputs of the last communication point);
 examples/fmpy_cosim.py runs the same file in either order.
@@ -41,6 +51,11 @@ from .errors import InputError
 SSP_NAME = "helicosim.ssp"
 PARAMETER_SET = "initial"
 STABLE_PLACEMENT = "fuselage-instantaneous"
+# elastic blades (docs/interface-inertia.md, "the damping split"): the step inertia over
+# 1/256 of a revolution, the hub damping on the fuselage, the rotor's numerical damping
+ELASTIC_PLACEMENT = "fuselage-step"
+ELASTIC_INERTIA_REVOLUTIONS = 1.0 / 256.0
+ELASTIC_ROTOR_RHO_INF = 0.3
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
@@ -63,10 +78,35 @@ def connections() -> list[tuple[str, str, str, str]]:
             + [("fuselage", n, "rotor", n) for n in junction_names()])
 
 
+def _elastic(scenario) -> bool:
+    return scenario["rotor.blade.model"] != "rigid"
+
+
 def placement(scenario) -> str:
     """The inertia placement of the exported system (module docstring)."""
     p = scenario["coupling.interface_inertia"]
-    return p if p.startswith("fuselage") else STABLE_PLACEMENT
+    if p.startswith("fuselage"):
+        return p
+    return ELASTIC_PLACEMENT if _elastic(scenario) else STABLE_PLACEMENT
+
+
+def damping_moved(scenario) -> bool:
+    """Whether the rotor's instantaneous hub damping goes to the fuselage (module docstring)."""
+    return bool(scenario["coupling.interface_damping"]) or _elastic(scenario)
+
+
+def inertia_step(scenario) -> float:
+    """hub.inertia_step of the "fuselage-step" placement [s]."""
+    h = 2.0 * np.pi / scenario["rotor.omega"] / scenario["transient.steps_per_rev"]
+    fraction = scenario["transient.inertia_step_fraction"]
+    if _elastic(scenario) and fraction == 1.0:
+        return ELASTIC_INERTIA_REVOLUTIONS * 2.0 * np.pi / scenario["rotor.omega"]
+    return h * fraction
+
+
+def rotor_rho_inf(scenario) -> float:
+    rho = scenario["solver.rho_inf"]
+    return min(rho, ELASTIC_ROTOR_RHO_INF) if _elastic(scenario) else rho
 
 
 def _value_text(typ: str, value) -> str:
@@ -90,8 +130,11 @@ def notes(scenario) -> list[str]:
         out.append(f"coupling.interface_inertia = {scenario['coupling.interface_inertia']!r} diverges in a "
                    f"master that does not iterate: the system moves the rotor's inertia to the fuselage "
                    f"({STABLE_PLACEMENT})")
-    if scenario["rotor.blade.model"] != "rigid":
-        out.append("elastic blades: the transient coupling is not stable yet (docs/interface-inertia.md)")
+    if _elastic(scenario):
+        out.append(f"elastic blades: the system uses the damping split (docs/interface-inertia.md): "
+                   f"placement {placement(scenario)}, hub.inertia_step = {inertia_step(scenario):.6g} s, "
+                   f"the rotor's hub damping on the fuselage, solver.rho_inf = {rotor_rho_inf(scenario):g}; "
+                   f"stable at 16-64 steps/rev (the scenario asks {scenario['transient.steps_per_rev']})")
     return out
 
 
@@ -111,15 +154,17 @@ def _typed(path, values: dict) -> list[tuple[str, str, str]]:
     return out
 
 
-def rotor_inertia(rotor_path, params: dict) -> np.ndarray:
-    """M_rr of the rotor FMU initialized with `params` (the master's way)."""
+def rotor_inertia(rotor_path, params: dict, damping: bool = False):
+    """M_rr of the rotor FMU initialized with `params` (the master's way); with `damping`
+    (M_rr, C_inf), C_inf its instantaneous hub damping (hub.damping_removed = true)."""
     from . import interface_inertia
     from .fmu import Fmu
     rotor = Fmu(rotor_path, role="rotor")
     try:
         rotor.set_parameters(params)
         rotor.initialize(0.0)
-        return interface_inertia.rotor_inertia(rotor)
+        M = interface_inertia.rotor_inertia(rotor)
+        return (M, interface_inertia.rotor_damping(rotor)) if damping else M
     finally:
         rotor.close()
 
@@ -138,16 +183,24 @@ def system_parameters(scenario, rotor_path, fuselage_path=None) -> dict:
     omega = scenario["rotor.omega"]
     spr = scenario["transient.steps_per_rev"]
     revs = scenario["transient.revolutions"]
-    rotor = {"mode": "transient", **rotor_parameters(scenario), **interface_inertia.rotor_parameters(where)}
-    inertia = rotor_inertia(rotor_path, rotor)
+    rotor = {"mode": "transient", **rotor_parameters(scenario),
+             **interface_inertia.rotor_parameters(where, inertia_step(scenario))}
+    rotor["solver.rho_inf"] = rotor_rho_inf(scenario)
+    damped = damping_moved(scenario)
+    if damped:
+        rotor[contract.ROTOR_DAMPING_REMOVED] = True
+        inertia, damping = rotor_inertia(rotor_path, rotor, damping=True)
+    else:
+        inertia, damping = rotor_inertia(rotor_path, rotor), None
     fuselage = {"mode": "transient", "omega": omega, "harmonics": scenario["solver.harmonics"],
-                **interface_inertia.fuselage_parameters(inertia)}
+                **interface_inertia.fuselage_parameters(inertia),
+                **(interface_inertia.fuselage_damping_parameters(damping) if damped else {})}
     if fuselage_path is not None:
         have = {v.name for v in read_model_description(str(fuselage_path), validate=False).modelVariables}
         fuselage.update({k: v for k, v in fuselage_transient_parameters(scenario).items() if k in have})
     step = 2.0 * np.pi / omega / spr
     return {"rotor": rotor, "fuselage": fuselage, "step": step, "stop": revs * spr * step,
-            "steps": revs * spr, "inertia": inertia, "placement": where}
+            "steps": revs * spr, "inertia": inertia, "damping": damping, "placement": where}
 
 
 def _check_fuselage(scenario, fuselage_path) -> None:
@@ -160,6 +213,10 @@ def _check_fuselage(scenario, fuselage_path) -> None:
     if missing:
         problems.append(f"lacks the junction-mass parameters ({missing[0]}, ...) the transient "
                         "system needs (docs/interface-inertia.md)")
+    missing = [n for n in contract.junction_damping_names() if n not in names]
+    if damping_moved(scenario) and missing:
+        problems.append(f"lacks the junction-damping parameters ({missing[0]}, ...) the transient "
+                        "system of elastic blades needs (docs/interface-inertia.md)")
     if problems:
         raise InputError(str(scenario.path), "fuselage.fmu", "; ".join(problems))
 
@@ -232,7 +289,9 @@ def export(scenario, outdir, overrides=(), fmu_dir=None, rotor_fmu=None) -> Path
             "steps_per_rev": scenario["transient.steps_per_rev"],
             "revolutions": scenario["transient.revolutions"], "omega": scenario["rotor.omega"],
             "harmonics": scenario["solver.harmonics"], "M_rr": settings["inertia"].tolist(),
-            "hub_loads": "exchanged hub.<L> exclude -M_rr a_junction: physical = hub - M_rr junction.acc",
+            "C_inf": None if settings["damping"] is None else settings["damping"].tolist(),
+            "hub_loads": ("exchanged hub.<L> exclude -M_rr a_junction: physical = hub - M_rr junction.acc"
+                          + (" - C_inf junction.vel" if settings["damping"] is not None else "")),
             "notes": notes(scenario),
             "connections": [list(c) for c in connections()]}
     try:
