@@ -11,7 +11,7 @@ A sweep file names a base scenario and the swept keys:
     [sweep]
     name = "speed-sweep"
     warm_start = true
-    warm_jacobian = true                      # the default; see below
+    warm_jacobian = false                     # the default; see below
 
 Every point is validated in the client (the scenario loader, with the point's values as
 overrides) before anything is built or submitted; the FMUs are built once in the client and
@@ -26,9 +26,11 @@ a point starts its partition iteration from the converged junction motion of its
 predecessor in the chain (the nearest smaller value of the first key), submitted when the
 predecessor finishes. The chains are fixed by the sweep file, not by the workers or the
 order of completion, so the numbers do not depend on the number of workers either way.
-With receptance-qn (the default acceleration) a warm-started point also starts from its
-predecessor's rotor Jacobian (`helicosim.run(..., rotor_jacobian0=...)`, unless
-`warm_jacobian = false`) instead of taking the rotor FMU's directional derivatives.
+With receptance-qn (the default acceleration) and `warm_jacobian = true`, a warm-started
+point also starts from its predecessor's rotor Jacobian (`helicosim.run(...,
+rotor_jacobian0=...)`) instead of taking the rotor FMU's directional derivatives, when the
+predecessor took that Jacobian from the rotor FMU itself (not one it was given in turn: a
+Jacobian is at most one point of the chain old).
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ import json
 import math
 import os
 import tempfile
+import threading
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -89,7 +92,7 @@ class SweepSpec:
     keys: list[str]               # swept keys: the grid's, then keys only the cases set
     points: list[Point]
     warm_start: bool
-    warm_jacobian: bool = True    # with warm_start: also the predecessor's rotor Jacobian
+    warm_jacobian: bool = False   # with warm_start: also the predecessor's own rotor Jacobian
 
 
 def _short(v) -> str:
@@ -220,7 +223,7 @@ def load_sweep(path) -> SweepSpec:
     if warm:
         _chain(points, keys)
     return SweepSpec(path=path, name=name, scenario_path=scenario_path, keys=keys, points=points,
-                     warm_start=warm, warm_jacobian=opts.get("warm_jacobian", True))
+                     warm_start=warm, warm_jacobian=opts.get("warm_jacobian", False))
 
 
 def _chain(points: list[Point], keys: list[str]) -> None:
@@ -323,6 +326,33 @@ def _local_fmu(ref) -> str:
     return str(target)
 
 
+# a point polls the sweep's stop event at most this often [s] (between partition iterations)
+STOP_POLL_INTERVAL = 0.25
+# the points after which a worker freezes its heap (gc.freeze, _freeze_worker_heap): the first
+# (Dask's own objects) and the second (the modules the first point imported)
+FREEZE_POINTS = 2
+_points_started = [0]
+
+
+def _freeze_worker_heap() -> None:
+    """Move the worker process's long-lived objects out of the cyclic garbage collector's
+    reach (gc.freeze) at the start of its first FREEZE_POINTS points, after a collection.
+
+    A Dask worker process holds some 92,000 GC-tracked objects before its first point
+    (distributed, tornado, ... and, after it, helicosim, scipy, fmpy, the FMU packages)
+    against 56,000 in a plain `helicosim.run` loop, and every full collection walks all of
+    them: a rigid-blade point triggers about one, which cost 35 ms in the worker against 22
+    ms in the plain loop (measured, docs/sweeps.md, "Where the overhead per point went").
+    Frozen, they are never walked again; the points' own objects are collected as before
+    (objects frozen here that later become cyclic garbage are not: module-level state, not
+    per-point data)."""
+    import gc
+    if _points_started[0] < FREEZE_POINTS:
+        _points_started[0] += 1
+        gc.collect()
+        gc.freeze()
+
+
 def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
     """One sweep point in a worker: helicosim.run; never raises. Writes row.json and
     junction.json in the point's folder and returns {"row": ..., "junction": ...}."""
@@ -339,6 +369,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
     try:
         from distributed import get_worker
         row["worker"] = f"{get_worker().address} pid {os.getpid()}"
+        _freeze_worker_heap()
     except Exception:
         row["worker"] = f"pid {os.getpid()}"
     stop_name = task.get("stop_event")
@@ -347,12 +378,19 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
         try:
             from distributed import Event
             ev = Event(stop_name)
+            last = [-math.inf, False]     # (when the event was last asked, its answer)
 
             def should_stop():
-                try:
-                    return ev.is_set()
-                except Exception:   # the scheduler is gone: finish the point and write it
-                    return False
+                # Event.is_set() is a round trip to the scheduler (0.8 ms wall, 0.6 ms of the
+                # worker's CPU, measured): at most once every STOP_POLL_INTERVAL
+                now = time.monotonic()
+                if not last[1] and now - last[0] >= STOP_POLL_INTERVAL:
+                    last[0] = now
+                    try:
+                        last[1] = bool(ev.is_set())
+                    except Exception:   # the scheduler is gone: finish the point and write it
+                        last[1] = False
+                return last[1]
         except Exception:
             should_stop = None
     junction = jacobian = None
@@ -362,15 +400,21 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
             scenario.values["fuselage.fmu"] = Path(_local_fmu(fuselage_ref))
             scenario.values["fuselage.airframe"] = None
         jac0 = task.get("rotor_jacobian0")
+        jac0 = None if jac0 is None else np.asarray(jac0, dtype=float)
         res = run(scenario, mcap=point_dir / "run.mcap", summary=point_dir / "summary.json",
                   rotor_fmu=rotor, should_stop=should_stop,
                   junction0=None if junction0 is None else np.asarray(junction0),
-                  rotor_jacobian0=None if jac0 is None else np.asarray(jac0))
+                  rotor_jacobian0=jac0)
         row.update(row_from_summary(res.summary, scenario["rotor.blades"]))
         row.update(status=res.status, message=res.message)
+        # the run's last rotor Jacobian is its own (the rotor FMU's, taken in this run) unless
+        # it is the one it was given, kept to the end
+        own = res.rotor_jacobian is not None and not (
+            jac0 is not None and (res.rotor_jacobian is jac0 or np.array_equal(res.rotor_jacobian, jac0)))
+        row["rotor_jacobian_own"] = own
         if res.junction is not None and res.converged:
             junction = np.asarray(res.junction).tolist()
-            if res.rotor_jacobian is not None:
+            if own:      # a given Jacobian is not passed on: it would age along the chain
                 jacobian = np.asarray(res.rotor_jacobian).tolist()
     except BaseException as exc:      # a point's failure is a row, not a crash of the sweep
         row.update(status="failed", converged=False,
@@ -437,6 +481,31 @@ def _read_junction(point_dir: Path, name: str = "junction.json"):
         return json.loads((point_dir / name).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
+
+
+def _preload_outputs() -> None:
+    """Import what write_results and write_plots use (pandas, its Parquet engine pyarrow,
+    matplotlib's Figure and Agg canvas: about 0.4 s of a sweep's fixed cost, measured) in a
+    background thread of the client while the points run; a failed import shows later."""
+    try:
+        import pandas  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
+        from matplotlib.figure import Figure  # noqa: F401
+    except Exception:
+        pass
+
+
+def _close_cluster(client, cluster) -> None:
+    try:
+        client.close(timeout=10)
+    except Exception:
+        pass
+    if cluster is not None:
+        try:
+            cluster.close(timeout=10)
+        except Exception:
+            pass
 
 
 def _start_client(scheduler: str | None, workers: int | None):
@@ -514,10 +583,13 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
 
     ran = 0
     interrupted = False
+    preload = closer = None
+    finished_run = False
     if todo:
         fmu_dir = Path(fmu_dir)
         rotor_path = Path(build.build_rotor(fmu_dir)).resolve()
         fuselage_paths: dict[str, Path] = {}
+        by_airframe: dict[str, Path] = {}      # one build (or check) per distinct airframe
         for p in todo:
             sc = p.scenario
             if sc.configuration != "coupled":
@@ -525,7 +597,10 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
             if sc["fuselage.fmu"] is not None:
                 fuselage_paths[p.id] = Path(sc["fuselage.fmu"]).resolve()
             else:
-                fuselage_paths[p.id] = Path(build.build_fuselage(sc["fuselage.airframe"], fmu_dir)).resolve()
+                af = str(sc["fuselage.airframe"])
+                if af not in by_airframe:
+                    by_airframe[af] = Path(build.build_fuselage(sc["fuselage.airframe"], fmu_dir)).resolve()
+                fuselage_paths[p.id] = by_airframe[af]
 
         phase("build")
         client, cluster = _start_client(scheduler, workers)
@@ -606,6 +681,9 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
             for p in todo:
                 if ready(p):
                     release(p)
+            preload = threading.Thread(target=_preload_outputs, name="helicosim-sweep-preload",
+                                       daemon=True)
+            preload.start()      # pandas, pyarrow, matplotlib's Agg: while the points run
 
             from distributed import wait
             while futures:
@@ -674,23 +752,29 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                             done[pid] = row
                             ran += 1
                 client.cancel(list(futures))
+            finished_run = True
         finally:
             phase("run")
-            try:
-                client.close(timeout=10)
-            except Exception:
-                pass
-            if cluster is not None:
-                try:
-                    cluster.close(timeout=10)
-                except Exception:
-                    pass
-
-        phase("close")
-    table, parquet, csv = write_results(spec, out)
-    phase("results")
-    plots = write_plots(spec, table, out / "plots")
-    phase("plots")
+            # the client and the local cluster close (0.5 s, mostly waiting for the worker
+            # processes to exit) while this thread writes the results and the plots, which
+            # read only the points' row.json files; when an exception leaves, before it does
+            closer = threading.Thread(target=_close_cluster, args=(client, cluster),
+                                      name="helicosim-sweep-close")
+            closer.start()
+            if not finished_run:
+                closer.join()
+    try:
+        if preload is not None:
+            preload.join()
+        phase("preload")
+        table, parquet, csv = write_results(spec, out)
+        phase("results")
+        plots = write_plots(spec, table, out / "plots")
+        phase("plots")
+    finally:
+        if closer is not None:
+            closer.join()
+            phase("close")
     statuses = list(table["status"]) if "status" in table else []
     n_failed = sum(1 for s in statuses if s not in ("converged", None) and s == s)
     missing = len(spec.points) - sum(1 for s in statuses if isinstance(s, str))
@@ -735,10 +819,9 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
     """plots/hub_loads.png (the N_b/rev hub loads) and, when the summaries hold station
     accelerations, plots/pilot_seat.png, against the first swept key, one curve per value
     of the second."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure    # not pyplot: no global backend, no figure manager
 
     if not spec.keys or table.empty:
         return []
@@ -762,7 +845,9 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
     def draw(columns, titles, ylabels, filename, suptitle):
         ncol = 3
         nrow = math.ceil(len(columns) / ncol)
-        fig, axes = plt.subplots(nrow, ncol, figsize=(12, 3.6 * nrow), squeeze=False)
+        fig = Figure(figsize=(12, 3.6 * nrow))
+        FigureCanvasAgg(fig)
+        axes = fig.subplots(nrow, ncol, squeeze=False)
         for ax, col, title, yl in zip(axes.flat, columns, titles, ylabels):
             for gv, sub in groups:
                 sub = sub.sort_values(x_key) if numeric else sub
@@ -780,7 +865,6 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
         fig.tight_layout()
         path = folder / filename
         fig.savefig(path, dpi=110)
-        plt.close(fig)
         written.append(path)
 
     loads = [c for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz") if f"hub.{c}.nbrev" in ok]

@@ -150,19 +150,31 @@ def test_warm_start_chains_and_agreement(tmp_path):
     p54, p40, p47 = warm.points
     # the chain runs along increasing speed, whatever the order in the file
     assert (p40.previous, p47.previous, p54.previous) == (None, p40.id, p47.id)
+    jac_path = tmp_path / "warm-jacobian.toml"
+    jac_path.write_text(cold.read_text() + "[sweep]\nwarm_start = true\nwarm_jacobian = true\n")
     a = run_sweep(cold, tmp_path / "cold", workers=1, fmu_dir=FMUS)
     b = run_sweep(warm, tmp_path / "warm", workers=1, fmu_dir=FMUS)
-    assert a.success and b.success
+    c = run_sweep(load_sweep(jac_path), tmp_path / "warm-jacobian", workers=1, fmu_dir=FMUS)
+    assert a.success and b.success and c.success
     assert list(b.table["warm_start_from"]) == [f"{p47.id}+{p40.id}", "", p40.id]
-    # receptance-qn: a warm point also starts from its predecessor's rotor Jacobian
-    assert list(b.table["rotor_jacobian_from"]) == [p47.id, "", p40.id]
+    assert list(c.table["warm_start_from"]) == list(b.table["warm_start_from"])
+    # the default: the junction motion only; every point takes the rotor FMU's own Jacobian
+    assert list(b.table["rotor_jacobian_from"]) == ["", "", ""]
     assert list(a.table["rotor_jacobian_from"]) == ["", "", ""]
-    assert b.table["iterations"][1] == a.table["iterations"][1]      # the cold start of the chain
+    assert list(a.table["rotor_jacobian_own"]) == [True, True, True]
+    # warm_jacobian = true: 47 starts from 40's Jacobian (40 took its own); 54.79 from 47's
+    # only if 47 took one of its own (a Jacobian is passed on once, not along the chain)
+    own47 = bool(c.table["rotor_jacobian_own"][2])
+    assert list(c.table["rotor_jacobian_from"]) == [p47.id if own47 else "", "", p40.id]
+    assert bool(c.table["rotor_jacobian_own"][1])
+    for t in (b, c):
+        assert t.table["iterations"][1] == a.table["iterations"][1]      # the cold start of the chain
     for i in (0, 2):
         assert b.table["iterations"][i] < a.table["iterations"][i]
-        for c in ("Fz", "Mx", "My"):
-            ref = a.table[f"hub.{c}.nbrev"][i]
-            assert b.table[f"hub.{c}.nbrev"][i] == pytest.approx(ref, rel=1e-4)
+        for t in (b, c):
+            for col in ("Fz", "Mx", "My"):
+                ref = a.table[f"hub.{col}.nbrev"][i]
+                assert t.table[f"hub.{col}.nbrev"][i] == pytest.approx(ref, rel=1e-4)
 
 
 def test_run_from_a_neighbours_rotor_jacobian(tmp_path, monkeypatch):
