@@ -13,11 +13,13 @@ Prints, per blade model:
   on a shared machine the CPU time is the steadier of the two);
 - warm start (2 workers): the coupling iterations summed over the points, against cold, and
   the sweep's wall time against the cold 2-worker sweep (both have 2 chains or more to run
-  in parallel);
+  in parallel): from the predecessor's junction motion (the default), and with
+  `warm_jacobian = true` (also the predecessor's own rotor Jacobian, when it took one);
 - with --compare-profiler: the 1-worker sweep again with Dask's statistical profiler on
   (Dask's default; helicosim.sweep.WORKER_CONFIG turns it off), to show what it costs.
 Timings on a shared machine are noisy; compare the ratios of one run. The plain runs use one
-BLAS/OpenMP thread, as Dask's workers do (distributed.nanny.pre-spawn-environ), so that the
+BLAS/OpenMP thread and MALLOC_TRIM_THRESHOLD_=65536, as Dask's workers do
+(distributed.nanny.pre-spawn-environ; the script starts itself again with them), so that the
 overhead compares like with like (a multi-threaded BLAS on a loaded 2-core machine made the plain
 loop twice as slow as the same runs in a worker).
 """
@@ -25,13 +27,21 @@ from __future__ import annotations
 
 import os
 
+import sys
+
+# the plain loop runs in the environment of Dask's worker processes (distributed.nanny.
+# pre-spawn-environ): one BLAS/OpenMP thread, and glibc's MALLOC_TRIM_THRESHOLD_, which glibc
+# reads when the process starts: so the benchmark starts itself again with it
+WORKER_ENV = {"MALLOC_TRIM_THRESHOLD_": "65536", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+              "OPENBLAS_NUM_THREADS": "1"}
+if __name__ == "__main__" and any(os.environ.get(k) != v for k, v in WORKER_ENV.items()):
+    os.execve(sys.executable, [sys.executable, *sys.argv], dict(os.environ, **WORKER_ENV))
 for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_v] = "1"     # before numpy is imported
+    os.environ[_v] = "1"     # before numpy is imported (when imported as a module)
 
 import argparse
 import json
 import shutil
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -49,8 +59,8 @@ AIRFRAMES = [REPO / "fmus" / "fuselage" / "airframes" / f"{a}.toml" for a in ("a
 SCENARIO = {"rigid": REPO / "scenarios" / "forward-rigid.toml", "elastic": REPO / "scenarios" / "forward.toml"}
 
 
-def sweep_file(folder: Path, blades: str, warm: bool, jacobian: bool = True) -> Path:
-    path = folder / f"{blades}-{'warm' if warm else 'cold'}{'' if jacobian else '-nojac'}.toml"
+def sweep_file(folder: Path, blades: str, warm: bool, jacobian: bool = False) -> Path:
+    path = folder / f"{blades}-{'warm' if warm else 'cold'}{'-jac' if jacobian else ''}.toml"
     path.write_text(f"scenario = {json.dumps(str(SCENARIO[blades]))}\n[grid]\n"
                     f'"flight.speed" = {json.dumps(SPEEDS)}\n'
                     f'"fuselage.airframe" = {json.dumps([str(a) for a in AIRFRAMES])}\n'
@@ -102,12 +112,13 @@ def bench(blades: str, work: Path, fmus: Path, compare_profiler: bool = False) -
     out["warm_failed"] = warm.failed
     out["sweep_warm2"] = warm.wall_time
     out["warm_cpu"] = float(warm.table["cpu_time"].sum())
-    nojac = load_sweep(sweep_file(work, blades, True, jacobian=False))
-    nj = run_sweep(nojac, work / f"{blades}-warm-nojac-2", workers=2, fmu_dir=fmus)
-    out["warm_nojac_iterations"] = int(nj.table["iterations"].sum())
-    out["warm_nojac_cpu"] = float(nj.table["cpu_time"].sum())
-    out["sweep_warm_nojac2"] = nj.wall_time
-    out["warm_nojac_failed"] = nj.failed
+    jac = load_sweep(sweep_file(work, blades, True, jacobian=True))
+    nj = run_sweep(jac, work / f"{blades}-warm-jacobian-2", workers=2, fmu_dir=fmus)
+    out["warm_jacobian_iterations"] = int(nj.table["iterations"].sum())
+    out["warm_jacobian_cpu"] = float(nj.table["cpu_time"].sum())
+    out["sweep_warm_jacobian2"] = nj.wall_time
+    out["warm_jacobian_failed"] = nj.failed
+    out["warm_jacobian_given"] = int((nj.table["rotor_jacobian_from"] != "").sum())
     return out
 
 
@@ -149,16 +160,17 @@ def main() -> None:
             if "sweep1_profiler" in r:
                 print(f"  sweep, 1 worker, Dask's profiler on {r['sweep1_profiler']:7.1f} s  point wall time in the "
                       f"worker {100 * r['inner1_profiler']:+.1f} %, CPU time {100 * r['cpu1_profiler']:+.1f} % over plain")
-            print(f"  warm start (2 workers): {r['warm_iterations']} coupling iterations against "
+            print(f"  warm start (2 workers; the junction motion, the default): {r['warm_iterations']} coupling iterations against "
                   f"{r['cold_iterations']} cold ({100 * (1 - r['warm_iterations'] / r['cold_iterations']):.0f} % fewer), "
                   f"{r['sweep_warm2']:.1f} s against {r['sweep2']:.1f} s cold "
                   f"({100 * (1 - r['sweep_warm2'] / r['sweep2']):.0f} % less wall); CPU time of the points "
                   f"{r['warm_cpu']:.1f} s against {r['cold_cpu2']:.1f} s cold "
                   f"({100 * (1 - r['warm_cpu'] / r['cold_cpu2']):.0f} % less); failed {r['warm_failed']}")
-            print(f"  warm start without the predecessor's rotor Jacobian (warm_jacobian = false): "
-                  f"{r['warm_nojac_iterations']} iterations ({100 * (1 - r['warm_nojac_iterations'] / r['cold_iterations']):.0f} % "
-                  f"fewer than cold), {r['sweep_warm_nojac2']:.1f} s, CPU time of the points {r['warm_nojac_cpu']:.1f} s "
-                  f"({100 * (1 - r['warm_nojac_cpu'] / r['cold_cpu2']):.0f} % less than cold); failed {r['warm_nojac_failed']}")
+            print(f"  warm start with the predecessor's own rotor Jacobian (warm_jacobian = true): "
+                  f"{r['warm_jacobian_iterations']} iterations ({100 * (1 - r['warm_jacobian_iterations'] / r['cold_iterations']):.0f} % "
+                  f"fewer than cold), {r['sweep_warm_jacobian2']:.1f} s, CPU time of the points {r['warm_jacobian_cpu']:.1f} s "
+                  f"({100 * (1 - r['warm_jacobian_cpu'] / r['cold_cpu2']):.0f} % less than cold); "
+                  f"{r['warm_jacobian_given']} points started from a Jacobian; failed {r['warm_jacobian_failed']}")
     finally:
         if not args.out:
             shutil.rmtree(work, ignore_errors=True)

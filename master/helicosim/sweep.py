@@ -862,7 +862,11 @@ def write_plots(spec: SweepSpec, table, folder: Path) -> list[Path]:
         if g_key is not None:
             axes.flat[0].legend(title=g_key, fontsize=8)
         fig.suptitle(suptitle)
-        fig.tight_layout()
+        # fixed margins (inches, room for 6-digit tick labels), not tight_layout, which
+        # draws every text once more to measure it: 0.1 s of the 0.35 s a figure (measured)
+        w, h = fig.get_size_inches()
+        fig.subplots_adjust(left=0.85 / w, right=1 - 0.2 / w, bottom=0.6 / h, top=1 - 0.7 / h,
+                            wspace=0.32, hspace=0.45)
         path = folder / filename
         fig.savefig(path, dpi=110)
         written.append(path)
