@@ -15,6 +15,10 @@ The first point of each process (its imports) is not counted. Modes:
 - plain: run_point in the main thread of a plain process (no Dask cluster);
 - plain-run: helicosim.run alone (what bench_sweep.py's plain loop does: no summary, no row
   files, `distributed` not imported);
+- plain-thread: run_point in a second thread of a plain process (the main thread waiting), as
+  a Dask worker runs its tasks in a thread of its own;
+- plain-freeze: plain, with the heap frozen as a worker freezes its own (gc.freeze after the
+  first point);
 - dask: run_point as the sweep submits it, in a 1-worker local cluster with the sweep's worker
   configuration (helicosim.sweep.WORKER_CONFIG) and stop event;
 - dask-nofreeze: the same without the worker's heap freeze (helicosim.sweep.FREEZE_POINTS = 0);
@@ -39,7 +43,8 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-MODES = ("plain", "plain-run", "dask", "dask-nofreeze", "dask-poll", "dask-switch")
+MODES = ("plain", "plain-run", "plain-thread", "plain-freeze", "dask", "dask-nofreeze", "dask-poll",
+         "dask-switch")
 ENV = {"MALLOC_TRIM_THRESHOLD_": "65536", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
        "OPENBLAS_NUM_THREADS": "1"}
 
@@ -122,8 +127,20 @@ def child(args) -> None:
             res.append(client.submit(instrumented, task, rotor_, fus, args.mode, pure=False).result())
         client.close()
         cluster.close()
+    elif args.mode == "plain-thread":
+        import threading
+        res = []
+        th = threading.Thread(target=lambda: res.extend(instrumented(t, r, f, args.mode) for t, r, f in tasks))
+        th.start()
+        th.join()
     else:
-        res = [instrumented(t, r, f, args.mode) for t, r, f in tasks]
+        res = []
+        for i, (t, r, f) in enumerate(tasks):
+            if args.mode == "plain-freeze" and i < S.FREEZE_POINTS:
+                import gc
+                gc.collect()
+                gc.freeze()
+            res.append(instrumented(t, r, f, args.mode))
     res = res[1:]
     out = {k: sum(r[k] for r in res) for k in ("wall", "cpu", "thread", "gc", "full_gc", "minflt")}
     out["objects"] = res[-1]["objects"]

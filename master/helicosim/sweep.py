@@ -353,6 +353,25 @@ def _freeze_worker_heap() -> None:
         gc.freeze()
 
 
+def _throttled(is_set: Callable[[], bool], interval: float) -> Callable[[], bool]:
+    """should_stop() from a stop event's is_set, asked at most once every `interval` seconds
+    (the last answer in between; True once seen stays True). A Dask Event's is_set() is a
+    round trip to the scheduler: 0.8 ms wall and 0.6 ms of the worker's CPU on an idle
+    machine, and much more wall time on a loaded one (measured, docs/sweeps.md)."""
+    last = [-math.inf, False]     # (when is_set was last asked, its answer)
+
+    def should_stop() -> bool:
+        now = time.monotonic()
+        if not last[1] and now - last[0] >= interval:
+            last[0] = now
+            try:
+                last[1] = bool(is_set())
+            except Exception:   # the scheduler is gone: finish the point and write it
+                last[1] = False
+        return last[1]
+    return should_stop
+
+
 def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
     """One sweep point in a worker: helicosim.run; never raises. Writes row.json and
     junction.json in the point's folder and returns {"row": ..., "junction": ...}."""
@@ -377,20 +396,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
     if stop_name:
         try:
             from distributed import Event
-            ev = Event(stop_name)
-            last = [-math.inf, False]     # (when the event was last asked, its answer)
-
-            def should_stop():
-                # Event.is_set() is a round trip to the scheduler (0.8 ms wall, 0.6 ms of the
-                # worker's CPU, measured): at most once every STOP_POLL_INTERVAL
-                now = time.monotonic()
-                if not last[1] and now - last[0] >= STOP_POLL_INTERVAL:
-                    last[0] = now
-                    try:
-                        last[1] = bool(ev.is_set())
-                    except Exception:   # the scheduler is gone: finish the point and write it
-                        last[1] = False
-                return last[1]
+            should_stop = _throttled(Event(stop_name).is_set, STOP_POLL_INTERVAL)
         except Exception:
             should_stop = None
     junction = jacobian = None

@@ -413,3 +413,71 @@ def test_a_dead_worker_is_a_failed_point_and_the_sweep_goes_on(tmp_path):
     again = run_sweep(sweep, out, workers=1, fmu_dir=FMUS)
     assert again.success and list(again.table["status"]) == ["converged"] * 2
     assert again.ran == result["res"].failed
+
+
+def test_stop_event_is_asked_at_most_once_an_interval(monkeypatch):
+    """A point asks the sweep's stop event (a round trip to the scheduler) at most once every
+    STOP_POLL_INTERVAL, not at every partition iteration; a stop, once seen, stays seen; a
+    scheduler that is gone reads as "go on"."""
+    from helicosim import sweep as sweep_mod
+    now = [100.0]
+    monkeypatch.setattr(sweep_mod.time, "monotonic", lambda: now[0])
+    asked, answer = [], [False]
+
+    def is_set():
+        asked.append(now[0])
+        return answer[0]
+
+    stop = sweep_mod._throttled(is_set, 0.25)
+    assert [stop() for _ in range(50)] == [False] * 50 and len(asked) == 1
+    answer[0] = True
+    now[0] += 0.2
+    assert not stop() and len(asked) == 1        # within the interval: the last answer
+    now[0] += 0.1
+    assert stop() and len(asked) == 2            # the stop is seen at the next poll
+    answer[0] = False
+    now[0] += 1.0
+    assert stop() and len(asked) == 2            # and stays seen
+
+    def gone():
+        raise OSError("scheduler gone")
+    assert sweep_mod._throttled(gone, 0.25)() is False
+
+
+def test_worker_heap_is_frozen_at_its_first_points_only():
+    """_freeze_worker_heap (called by run_point in a Dask worker): gc.freeze after a
+    collection at the start of the worker's first FREEZE_POINTS points, then no more. In a
+    subprocess: freezing is process-wide."""
+    code = ("import gc\nfrom helicosim import sweep as s\nassert gc.get_freeze_count() == 0\n"
+            "counts = []\nfor _ in range(4):\n    s._freeze_worker_heap()\n"
+            "    counts.append(gc.get_freeze_count())\n"
+            "print(s.FREEZE_POINTS, counts[0] > 0, counts[s.FREEZE_POINTS - 1] == counts[-1], s._points_started[0])\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["2", "True", "True", "2"], out
+
+
+def test_plots_are_drawn_without_pyplot(tmp_path):
+    """write_plots draws on matplotlib's Figure and Agg canvas, so it neither imports pyplot
+    nor sets a global backend (the process's own matplotlib state is left alone); both PNGs
+    are written. In a subprocess, to see what it imports."""
+    code = f"""
+import sys
+import matplotlib
+import pandas as pd
+from helicosim.sweep import load_sweep, write_plots
+spec = load_sweep({str(write_sweep(tmp_path, FOUR_POINTS))!r})
+rows = []
+for p in spec.points:
+    r = {{k: p.values[k] for k in spec.keys}}
+    r.update(status="converged", **{{f"hub.{{c}}.nbrev": 1.0 + p.index for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")}})
+    r.update({{f"stations.pilot.{{a}}.nbrev": 2.0 + p.index for a in ("ax", "ay", "az")}})
+    rows.append(r)
+backend = dict.__getitem__(matplotlib.rcParams, "backend")   # get_backend() would import pyplot
+paths = write_plots(spec, pd.DataFrame(rows), __import__("pathlib").Path({str(tmp_path / "plots")!r}))
+print("matplotlib.pyplot" in sys.modules, dict.__getitem__(matplotlib.rcParams, "backend") == backend,
+      [p.name for p in paths])
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False True ['hub_loads.png', 'pilot_seat.png']", out
+    for name in ("hub_loads.png", "pilot_seat.png"):
+        assert (tmp_path / "plots" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
