@@ -23,7 +23,12 @@ The first point of each process (its imports) is not counted. Modes:
   configuration (helicosim.sweep.WORKER_CONFIG) and stop event;
 - dask-nofreeze: the same without the worker's heap freeze (helicosim.sweep.FREEZE_POINTS = 0);
 - dask-poll: the same, polling the stop event at every iteration (STOP_POLL_INTERVAL = 0);
-- dask-switch: the same with sys.setswitchinterval(0.05) in the worker (Python's default 0.005).
+- dask-switch: the same with sys.setswitchinterval(0.05) in the worker (Python's default 0.005);
+- dask-loud: the same with the worker's event loop woken as often as Dask's defaults (LOUD: the
+  tick, the memory monitor and the system monitor every 20 ms, 100 ms, 500 ms, where the
+  sweep's WORKER_CONFIG has 1 s, 1 s, 2 s).
+The "loop" column is the process's CPU time outside the point's thread (the worker's event
+loop and Dask's other threads).
 
 Prints per mode the median over the repetitions of the counted points' wall time, the
 process's CPU time, the point thread's CPU time, the time inside the cyclic garbage
@@ -44,7 +49,11 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 MODES = ("plain", "plain-run", "plain-thread", "plain-freeze", "dask", "dask-nofreeze", "dask-poll",
-         "dask-switch")
+         "dask-switch", "dask-loud")
+# dask-loud: the worker's event loop at Dask's defaults (the tick, the memory monitor and the
+# system monitor every 20 ms, 100 ms, 500 ms; helicosim.sweep.WORKER_CONFIG: 1 s, 1 s, 2 s)
+LOUD = {"distributed.admin.tick.interval": "20ms", "distributed.worker.memory.monitor-interval": "100ms",
+        "distributed.admin.system-monitor.interval": "500ms"}
 ENV = {"MALLOC_TRIM_THRESHOLD_": "65536", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
        "OPENBLAS_NUM_THREADS": "1"}
 
@@ -116,7 +125,7 @@ def child(args) -> None:
 
         import dask
         from distributed import Client, Event, LocalCluster
-        with dask.config.set(S.WORKER_CONFIG):
+        with dask.config.set(dict(S.WORKER_CONFIG, **(LOUD if args.mode == "dask-loud" else {}))):
             cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(cluster)
@@ -183,7 +192,7 @@ def main() -> None:
                 sys.exit(f"{m} failed ({p.returncode}):\n{p.stderr[-3000:]}")
             results[m].append(json.loads(line[0][7:]))
     print(f"load average after: {os.getloadavg()[0]:.2f}; {time.perf_counter() - t0:.0f} s")
-    print(f"{'mode':14s} {'wall':>7s} {'CPU':>7s} {'thread':>7s} {'in GC':>7s} {'full GC':>7s} "
+    print(f"{'mode':14s} {'wall':>7s} {'CPU':>7s} {'thread':>7s} {'loop':>6s} {'in GC':>7s} {'full GC':>7s} "
           f"{'minflt':>7s} {'objects':>8s}   CPU / plain's, paired")
     base = results.get("plain")
     for m in modes:
@@ -193,7 +202,8 @@ def main() -> None:
         if base is not None and m != "plain":
             rat = [r["cpu"] / b["cpu"] - 1 for r, b in zip(rs, base)]
             ratio = " ".join(f"{100 * x:+.1f}%" for x in rat) + f"  (median {100 * statistics.median(rat):+.1f} %)"
-        print(f"{m:14s} {med['wall']:7.2f} {med['cpu']:7.2f} {med['thread']:7.2f} {med['gc']:7.3f} "
+        loop = statistics.median(r["cpu"] - r["thread"] for r in rs)
+        print(f"{m:14s} {med['wall']:7.2f} {med['cpu']:7.2f} {med['thread']:7.2f} {loop:6.3f} {med['gc']:7.3f} "
               f"{med['full_gc']:7.0f} {med['minflt']:7.0f} {med['objects']:8.0f}   {ratio}")
     statuses = {s for rs in results.values() for r in rs for s in r["statuses"]}
     print(f"statuses: {sorted(statuses)}; seconds summed over the counted points")

@@ -61,7 +61,14 @@ DEFAULT_FMU_DIR = Path("build") / "fmus"
 # takes the GIL every 10 ms to sample every thread's stack) cost up to 15 % of a point's CPU
 # time (measured: rigid blades, CPU time of 5 points in one worker against the same runs in a
 # plain process: +21 % with it, +6 % without; 3-7 points of percent in bench_sweep's runs)
-WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 # the worker's event loop woken less often than Dask's 20 ms tick, 100 ms
+                 # memory monitor and 500 ms system monitor: its thread's CPU time over 12
+                 # rigid-blade points fell from 0.15 to 0.05 s (2 % of the points' CPU time;
+                 # measured, bench/bench_sweep_worker.py --modes dask,dask-quiet)
+                 "distributed.admin.tick.interval": "1s",
+                 "distributed.worker.memory.monitor-interval": "1s",
+                 "distributed.admin.system-monitor.interval": "2s"}
 
 # progress(event, data): "start" {total, skipped, workers}, "update" {done, failed,
 # running, total, eta}, "point" {row}

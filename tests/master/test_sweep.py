@@ -129,11 +129,17 @@ def test_local_workers_run_without_the_statistical_profiler():
     try:
         flags = client.run(lambda dask_worker: ("profile" in dask_worker.periodic_callbacks,
                                                 dask.config.get("distributed.worker.profile.enabled")))
+        # and its event loop woken less often than Dask's 20 ms tick and 100 ms memory monitor
+        slow = client.run(lambda: [dask.config.get(k) for k in (
+            "distributed.admin.tick.interval", "distributed.worker.memory.monitor-interval",
+            "distributed.admin.system-monitor.interval")])
     finally:
         client.close()
         cluster.close()
     assert len(flags) == 1 and all(tuple(f) == (False, False) for f in flags.values()), flags
+    assert list(slow.values()) == [["1s", "1s", "2s"]], slow
     assert dask.config.get("distributed.worker.profile.enabled") == before
+    assert dask.config.get("distributed.admin.tick.interval") == "20ms"      # the client's own
 
 
 def test_warm_start_chains_and_agreement(tmp_path):
