@@ -345,14 +345,14 @@ def _freeze_worker_heap() -> None:
     """Move the worker process's long-lived objects out of the cyclic garbage collector's
     reach (gc.freeze) at the start of its first FREEZE_POINTS points, after a collection.
 
-    A Dask worker process holds some 92,000 GC-tracked objects before its first point
-    (distributed, tornado, ... and, after it, helicosim, scipy, fmpy, the FMU packages)
-    against 56,000 in a plain `helicosim.run` loop, and every full collection walks all of
-    them: a rigid-blade point triggers about one, which cost 35 ms in the worker against 22
-    ms in the plain loop (measured, docs/sweeps.md, "Where the overhead per point went").
-    Frozen, they are never walked again; the points' own objects are collected as before
-    (objects frozen here that later become cyclic garbage are not: module-level state, not
-    per-point data)."""
+    A Dask worker process holds some 93,000 GC-tracked objects once it has run a point
+    (distributed, tornado, ..., helicosim, scipy, fmpy, the FMU packages) against 57,000 in a
+    plain `helicosim.run` loop, and every full collection walks all of them: a rigid-blade
+    point triggers about one; over 12 points 0.64 s in the collector in the worker against
+    0.47 s in the plain loop, 0.25 s frozen (measured, docs/sweeps.md, "The in-worker
+    overhead, found and cut"). Frozen, they are never walked again; the points' own objects
+    are collected as before (objects frozen here that later become cyclic garbage are not:
+    module-level state, not per-point data)."""
     import gc
     if _points_started[0] < FREEZE_POINTS:
         _points_started[0] += 1
@@ -464,7 +464,9 @@ class SweepResult:
     wall_time: float = 0.0
     # the client's phases [s]: load (the sweep file and every point's scenario), build (the FMU
     # builds or their hash check), cluster (start or connect), run (submission to the last
-    # result), close (the client and the local cluster), results (the table), plots
+    # result), preload (waiting for the background imports of pandas and matplotlib), results
+    # (the table), plots, close (waiting for the client and the local cluster to close, which
+    # they do in the background from the end of run on)
     timing: dict[str, float] = field(default_factory=dict)
 
     @property
