@@ -210,6 +210,77 @@ def test_ecospy_runs_the_exported_system(system):
     _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft)
 
 
+def _ssd_parameters(ssp) -> dict:
+    ns = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+    nsv = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    with zipfile.ZipFile(ssp) as z:
+        root = ElementTree.fromstring(z.read("SystemStructure.ssd"))
+    return {c.get("name"): {p.get("name"): list(p)[0].get("value") for p in c.iter(f"{{{nsv}}}Parameter")}
+            for c in root.iter(f"{{{ns}}}Component")}
+
+
+def test_export_of_elastic_blades_holds_the_damping_split(fmu_dir, tmp_path):
+    """Elastic blades: the exported system carries the recipe of docs/interface-inertia.md
+    ("the damping split") that makes their Jacobi march stable: the step inertia over 1/256
+    of a revolution, the rotor's instantaneous hub damping moved to the fuselage (the
+    fuselage's junction.damping.* are the rotor FMU's own rotor.damping.*, helicosim-export.json
+    C_inf), the rotor's solver.rho_inf = 0.3; each change is a note. 2 elements (fast)."""
+    from helicosim_fmi import contract
+    from helicosim.ssp_export import export, read_export_info
+    ssp = export(SHAFT, tmp_path, ["rotor.blade.elements=2", "transient.order=jacobi"], fmu_dir=fmu_dir)
+    info, params = read_export_info(ssp), _ssd_parameters(ssp)
+    rotor, fus = params["rotor"], params["fuselage"]
+    assert rotor["hub.inertia_removed"] == "true" and rotor["hub.inertia_model"] == "step"
+    assert rotor[contract.ROTOR_DAMPING_REMOVED] == "true"
+    assert float(rotor["hub.inertia_step"]) == pytest.approx(2 * np.pi / 40.42 / 256, rel=1e-12)
+    assert float(rotor["solver.rho_inf"]) == 0.3
+    C = np.array(info["C_inf"])
+    assert C.shape == (6, 6) and C[5, 5] > 0                    # the lag dampers against hub yaw
+    got = [float(fus[n]) for n in contract.junction_damping_names()]
+    assert got == pytest.approx(contract.inertia_entries(C), rel=1e-15)
+    assert "C_inf junction.vel" in info["hub_loads"]
+    assert any("damping split" in n for n in info["notes"])
+
+
+@pytest.mark.slow
+def test_libcosim_runs_the_exported_shipped_hover(fmu_dir, tmp_path):
+    """Issue 10's "done when": `cosim export scenarios/hover.toml` (elastic blades, 8 elements,
+    as350-class airframe, 64 steps/rev, 10 revolutions, as shipped) runs in libcosim and its
+    10th revolution matches the periodic `cosim run`: mean Fz to 1 % (measured 6.6e-5: 23 346.7
+    N against 23 345.2 N), the 3/rev Fz to 1e-5 of the thrust (the periodic answer's is 0.011
+    N in hover; measured 0.013 N). About 60 s of libcosim stepping plus the export (the rotor's
+    C_inf at initialization) and the periodic run."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+
+    from helicosim import run
+    from helicosim.ssp_export import export, read_export_info
+    hover = REPO / "scenarios" / "hover.toml"
+    ssp = export(hover, tmp_path, [], fmu_dir=fmu_dir)
+    info = read_export_info(ssp)
+    ex = CosimExecution.from_ssp_file(str(ssp))
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
+    vr = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in idx.items()}
+    hub_vr = [vr["rotor"][f"hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+    acc_vr = [vr["fuselage"][f"junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
+    vel_vr = [vr["fuselage"][f"junction.vel.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
+    hub, acc, vel = [], [], []
+    for _ in range(info["steps"]):
+        assert ex.step(1)
+        hub.append(obs.last_real_values(idx["rotor"], hub_vr))
+        acc.append(obs.last_real_values(idx["fuselage"], acc_vr))
+        vel.append(obs.last_real_values(idx["fuselage"], vel_vr))
+    phys = (np.asarray(hub) - np.asarray(acc) @ np.array(info["M_rr"]).T
+            - np.asarray(vel) @ np.array(info["C_inf"]).T)
+    mean, a3 = _last_rev(phys[:, 2], info["steps_per_rev"])
+    periodic = run(hover, [], mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
+    p_mean, p_a3 = _fz(periodic.hub_loads)
+    assert abs(mean - p_mean) <= 0.01 * abs(p_mean), (mean, p_mean)
+    assert abs(a3 - p_a3) <= 1e-5 * abs(p_mean), (a3, p_a3)
+
+
 def test_export_bad_input_exits_2(tmp_path, capsys):
     from helicosim.cli import main
     code = main(["export", str(SHAFT), "-o", str(tmp_path / "o"), "--set", "transient.order=sideways"])
