@@ -5,7 +5,8 @@ it. Used by `cosim check FUSELAGE.fmu` and by `cosim run` before it starts.
 `check_fuselage_fmu(path) -> list[str]` returns one line per missing or mismatched
 variable (empty list: the FMU complies). Names, type, causality and variability are
 checked; stations (`station.<s>.*`) are optional, but a station that is present must
-have its full set of variables.
+have its full set of variables; so are the junction mass and junction damping parameters of
+the interface split (docs/interface-inertia.md): all 21 of a group or none.
 
 `fuselage_table_markdown()` is the contract's table in docs/fmi-interface.md, generated
 from the same definition (`python -m helicosim.contract --update docs/fmi-interface.md`).
@@ -59,7 +60,22 @@ def check_fuselage_fmu(path) -> list[str]:
                 problems.append(f"missing variable {name} (Real output) of station '{s}'")
             else:
                 problems += _check(name, var, "Real", "output", contract.SIGNAL_VARIABILITY)
+    problems += optional_group_problems(variables, contract.junction_mass_names(), "junction mass")
+    problems += optional_group_problems(variables, contract.junction_damping_names(), "junction damping")
     return problems
+
+
+def optional_group_problems(variables: dict, names: list[str], what: str) -> list[str]:
+    """An optional group of parameters (the junction mass, the junction damping of
+    docs/interface-inertia.md): none of them, or all, each a Real parameter."""
+    present = [n for n in names if n in variables]
+    if not present:
+        return []
+    out = [f"missing variable {n} (Real parameter) of the {what} ({len(present)} of {len(names)} present)"
+           for n in names if n not in variables]
+    for n in present:
+        out += _check(n, variables[n], "Real", "parameter", contract.PARAMETER_VARIABILITY)
+    return out
 
 
 def fuselage_table_markdown() -> str:

@@ -55,3 +55,24 @@ def test_unreadable_file(tmp_path):
     p.write_text("not a zip")
     problems = check_fuselage_fmu(p)
     assert len(problems) == 1 and "cannot read" in problems[0]
+
+
+def test_optional_junction_groups_all_or_none():
+    """The optional junction mass and damping parameters (docs/interface-inertia.md): none of
+    a group is fine (a third-party fuselage FMU couples without the split), a partial or
+    mistyped group is listed variable by variable."""
+    from types import SimpleNamespace
+
+    from helicosim.contract import optional_group_problems
+    from helicosim_fmi import contract as c
+    names = c.junction_damping_names()
+    par = SimpleNamespace(type="Real", causality="parameter", variability="fixed")
+    assert optional_group_problems({}, names, "junction damping") == []
+    assert optional_group_problems({n: par for n in names}, names, "junction damping") == []
+    partial = {n: par for n in names[:5]}
+    out = optional_group_problems(partial, names, "junction damping")
+    assert len(out) == len(names) - 5 and all("of the junction damping (5 of 21 present)" in o for o in out)
+    wrong = dict({n: par for n in names}, **{names[0]: SimpleNamespace(type="Real", causality="input",
+                                                                         variability="continuous")})
+    out = optional_group_problems(wrong, names, "junction damping")
+    assert len(out) == 2 and all(names[0] in o for o in out)
