@@ -150,24 +150,33 @@ def test_export_holds_the_system(shaft):
     assert len(info["notes"]) == 1 and "interface_inertia" in info["notes"][0]
 
 
-def test_libcosim_runs_the_exported_system(system):
-    shaft = system
+def _libcosim_march(ssp, steps):
+    """libcosimpy runs the exported system as a user would (the step from the SSD): the
+    hub loads, junction accelerations and velocities after each step, and the end time [ns]."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
-    info = shaft["info"]
-    ex = CosimExecution.from_ssp_file(str(shaft["ssp"]))      # the step from the SSD
+    ex = CosimExecution.from_ssp_file(str(ssp))
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
     idx = {s.name.decode(): s.index for s in ex.slave_infos()}
     vr = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in idx.items()}
     hub_vr = [vr["rotor"][f"hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
     acc_vr = [vr["fuselage"][f"junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
-    hub, acc = [], []
-    for _ in range(info["steps"]):
+    vel_vr = [vr["fuselage"][f"junction.vel.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
+    hub, acc, vel = [], [], []
+    for _ in range(steps):
         assert ex.step(1)
         hub.append(obs.last_real_values(idx["rotor"], hub_vr))
         acc.append(obs.last_real_values(idx["fuselage"], acc_vr))
-    assert ex.status().current_time == pytest.approx(info["stop"] * 1e9, abs=info["steps"])
+        vel.append(obs.last_real_values(idx["fuselage"], vel_vr))
+    return np.asarray(hub), np.asarray(acc), np.asarray(vel), ex.status().current_time
+
+
+def test_libcosim_runs_the_exported_system(system):
+    shaft = system
+    info = shaft["info"]
+    hub, acc, _, end = _libcosim_march(shaft["ssp"], info["steps"])
+    assert end == pytest.approx(info["stop"] * 1e9, abs=info["steps"])
     # libcosim's times are integer nanoseconds: its step is h rounded to 1 ns (5e-7 relative),
     # which moves the last revolution by ~1e-8 relative; 1e-6 against helicosim's march
     _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft, rel=1e-6)
@@ -250,30 +259,13 @@ def test_libcosim_runs_the_exported_shipped_hover(fmu_dir, tmp_path):
     N against 23 345.2 N), the 3/rev Fz to 1e-5 of the thrust (the periodic answer's is 0.011
     N in hover; measured 0.013 N). About 60 s of libcosim stepping plus the export (the rotor's
     C_inf at initialization) and the periodic run."""
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimObserver import CosimObserver
-
     from helicosim import run
     from helicosim.ssp_export import export, read_export_info
     hover = REPO / "scenarios" / "hover.toml"
     ssp = export(hover, tmp_path, [], fmu_dir=fmu_dir)
     info = read_export_info(ssp)
-    ex = CosimExecution.from_ssp_file(str(ssp))
-    obs = CosimObserver.create_last_value()
-    ex.add_observer(obs)
-    idx = {s.name.decode(): s.index for s in ex.slave_infos()}
-    vr = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in idx.items()}
-    hub_vr = [vr["rotor"][f"hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
-    acc_vr = [vr["fuselage"][f"junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
-    vel_vr = [vr["fuselage"][f"junction.vel.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")]
-    hub, acc, vel = [], [], []
-    for _ in range(info["steps"]):
-        assert ex.step(1)
-        hub.append(obs.last_real_values(idx["rotor"], hub_vr))
-        acc.append(obs.last_real_values(idx["fuselage"], acc_vr))
-        vel.append(obs.last_real_values(idx["fuselage"], vel_vr))
-    phys = (np.asarray(hub) - np.asarray(acc) @ np.array(info["M_rr"]).T
-            - np.asarray(vel) @ np.array(info["C_inf"]).T)
+    hub, acc, vel, _ = _libcosim_march(ssp, info["steps"])
+    phys = hub - acc @ np.array(info["M_rr"]).T - vel @ np.array(info["C_inf"]).T
     mean, a3 = _last_rev(phys[:, 2], info["steps_per_rev"])
     periodic = run(hover, [], mcap=tmp_path / "p.mcap", fmu_dir=fmu_dir)
     p_mean, p_a3 = _fz(periodic.hub_loads)

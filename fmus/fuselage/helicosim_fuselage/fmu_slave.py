@@ -120,29 +120,27 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
     def _register_junction_mass(self):
         """junction.mass.<a>_<b>: a lumped 6x6 mass at the junction, default 0 (the rotor's
         rigid-body inertia when the master moves it to the structure side)."""
-        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.junction_mass_names()):
-            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
-
-            def setter(v, i=i, j=j):
-                self.junction_mass[i, j] = self.junction_mass[j, i] = float(v)
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
-                description="lumped junction mass, R0 [kg, kg m, kg m^2]",
-                getter=lambda i=i, j=j: float(self.junction_mass[i, j]), setter=setter))
+        self._register_junction_matrix("junction_mass", contract.junction_mass_names(),
+                                       "lumped junction mass, R0 [kg, kg m, kg m^2]")
 
     def _register_junction_damping(self):
         """junction.damping.<a>_<b>: a lumped 6x6 damper from the junction to ground, default 0
         (the rotor's instantaneous hub damping rotor.damping.* when the master moves it to the
         structure side with the rotor's hub.damping_removed)."""
-        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.junction_damping_names()):
+        self._register_junction_matrix("junction_damping", contract.junction_damping_names(),
+                                       "lumped junction damper to ground, R0 [N s/m, N s, N m s/rad]")
+
+    def _register_junction_matrix(self, attr: str, names: list[str], description: str):
+        """The 21 upper-triangle entries of the symmetric 6x6 matrix self.<attr> as parameters."""
+        for (a, b), name in zip(contract.INERTIA_PAIRS, names):
             i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
 
             def setter(v, i=i, j=j):
-                self.junction_damping[i, j] = self.junction_damping[j, i] = float(v)
+                m = getattr(self, attr)
+                m[i, j] = m[j, i] = float(v)
             self.register_variable(Real(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
-                description="lumped junction damper to ground, R0 [N s/m, N s, N m s/rad]",
-                getter=lambda i=i, j=j: float(self.junction_damping[i, j]), setter=setter))
+                description=description, getter=lambda i=i, j=j: float(getattr(self, attr)[i, j]), setter=setter))
 
     def _register_transient_options(self):
         """transient.start and transient.rho_inf: how the transient march starts and its

@@ -165,13 +165,19 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
                         "co-simulation step); 0: the rotor's own step 2 pi / (Omega solver.steps_per_rev)",
             getter=lambda: float(s["inertia_step"]),
             setter=lambda v: s.__setitem__("inertia_step", float(v))))
-        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_inertia_names()):
+        self._register_matrix_outputs("inertia", contract.rotor_inertia_names(),
+                                      "the rotor's inertia about the hub centre (hub.inertia_model), R0 "
+                                      "[kg, kg m, kg m^2]")
+        self._register_damping()
+
+    def _register_matrix_outputs(self, slot: str, names: list[str], description: str):
+        """The 21 upper-triangle entries of the symmetric 6x6 matrix self._s[slot] as outputs."""
+        s = self._s
+        for (a, b), name in zip(contract.INERTIA_PAIRS, names):
             i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
             self.register_variable(Real(
                 name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
-                description="the rotor's inertia about the hub centre (hub.inertia_model), R0 [kg, kg m, kg m^2]",
-                getter=lambda i=i, j=j: float(s["inertia"][i, j])))
-        self._register_damping()
+                description=description, getter=lambda i=i, j=j: float(s[slot][i, j])))
 
     def _register_damping(self):
         """rotor.damping.<a>_<b> outputs and the hub.damping_removed parameter: the rotor's
@@ -186,12 +192,9 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
                         "fuselage carries C_inf at the junction: junction.damping.*)",
             getter=lambda: bool(s["damping_removed"]),
             setter=lambda v: s.__setitem__("damping_removed", bool(v))))
-        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.rotor_damping_names()):
-            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
-            self.register_variable(Real(
-                name, causality=Fmi2Causality.output, initial=Fmi2Initial.exact, start=0.0,
-                description="the rotor's instantaneous damping at the hub centre, R0 (0 unless hub.damping_removed)",
-                getter=lambda i=i, j=j: float(s["damping"][i, j])))
+        self._register_matrix_outputs("damping", contract.rotor_damping_names(),
+                                      "the rotor's instantaneous damping at the hub centre, R0 "
+                                      "(0 unless hub.damping_removed)")
 
     def _describe(self, name):
         """(description, unit) of a rotor parameter: its schema key (metadata.Described)."""
