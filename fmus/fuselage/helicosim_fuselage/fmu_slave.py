@@ -164,22 +164,17 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             setter=lambda v: setattr(self, "transient_rho_inf", float(v))))
 
     def _apply_junction_mass(self):
-        if not np.array_equal(self._applied_mass, self.junction_mass):
-            if not np.all(np.isfinite(self.junction_mass)):
-                self._fail("parameter junction.mass.* must be finite")
-            self.model.set_junction_mass(self.junction_mass)
-            self._applied_mass = self.junction_mass.copy()
-            self._periodic = None
-            if self._integrator is not None:
-                self._integrator._solvers.clear()
-        if not np.array_equal(self._applied_damping, self.junction_damping):
-            if not np.all(np.isfinite(self.junction_damping)):
-                self._fail("parameter junction.damping.* must be finite")
-            self.model.set_junction_damping(self.junction_damping)
-            self._applied_damping = self.junction_damping.copy()
-            self._periodic = None
-            if self._integrator is not None:
-                self._integrator._solvers.clear()
+        """Hand changed junction.mass.* / junction.damping.* to the model (checked finite)."""
+        for attr, applied, setter, label in (
+                ("junction_mass", "_applied_mass", self.model.set_junction_mass, "junction.mass.*"),
+                ("junction_damping", "_applied_damping", self.model.set_junction_damping, "junction.damping.*")):
+            value = getattr(self, attr)
+            if not np.array_equal(getattr(self, applied), value):
+                if not np.all(np.isfinite(value)):
+                    self._fail(f"parameter {label} must be finite")
+                setter(value)
+                setattr(self, applied, value.copy())
+                self._model_changed()
 
     def _apply_rotor_period(self):
         # the free-free trim controller averages over one rotor revolution (model.py), so
@@ -187,9 +182,13 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         period = 2.0 * np.pi / self.omega if self.model.free_free else None
         if self.model.rotor_period != period:
             self.model.set_rotor_period(period)
-            self._periodic = None
-            if self._integrator is not None:
-                self._integrator._solvers.clear()
+            self._model_changed()
+
+    def _model_changed(self):
+        # the periodic receptances and the Newmark factorizations are functions of the model
+        self._periodic = None
+        if self._integrator is not None:
+            self._integrator._solvers.clear()
 
     def _register_array(self, name, slot, idx, causality, description):
         def getter(slot=slot, idx=idx):
