@@ -2,12 +2,17 @@
 (6 speeds x 2 airframes) of the forward-flight scenario, rigid and elastic blades, on local
 clusters of 1 and 2 worker processes.
 
-    python bench/bench_sweep.py [--blades rigid|elastic|both] [--out DIR] [--compare-profiler]
+    python bench/bench_sweep.py [--blades rigid|elastic|both] [--repeat N] [--speeds N]
+                                [--start forkserver|spawn] [--out DIR] [--compare-profiler]
 
 Prints, per blade model:
-- plain: the 12 points run one after the other with helicosim.run in this process (no Dask);
+- plain: the 12 points run one after the other with helicosim.run in a fresh process (no Dask);
 - sweep, 1 and 2 workers (warm start off, so each point's iteration path is the plain run's):
-  wall time, points per minute, the speed-up of 2 workers over 1, and the overhead per point
+  each sweep in a fresh process of its own (`cosim sweep` is one: the client's imports of
+  Dask, pandas and matplotlib are part of every sweep; run in one process, the second sweep
+  would find them imported), the 1- and 2-worker sweeps in turn, --repeat pairs, medians:
+  run_sweep's wall time and the whole process's, points per minute, the speed-up of 2 workers
+  over 1 (the median of the pairs' ratios), the client's phases, and the overhead per point
   against the plain runs: end to end (cluster start, build check, shipping, results, plots)
   and inside the worker (the point's own wall time, and its CPU time, against its plain run:
   on a shared machine the CPU time is the steadier of the two);
@@ -42,6 +47,8 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse
 import json
 import shutil
+import statistics
+import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -54,81 +61,139 @@ from helicosim import build  # noqa: E402
 from helicosim import sweep as sweep_mod  # noqa: E402
 from helicosim.sweep import load_sweep, run_sweep  # noqa: E402
 
-SPEEDS = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0]
+SPEEDS = [20.0, 30.0, 40.0, 50.0, 60.0, 70.0]     # the issue's 12 points with the 2 airframes
+
+
+def speeds(n: int) -> list[float]:
+    """n speeds from 20 to 70 m/s (the default 6: SPEEDS)."""
+    return SPEEDS if n == len(SPEEDS) else [round(20.0 + 50.0 * i / (n - 1), 3) for i in range(n)]
 AIRFRAMES = [REPO / "fmus" / "fuselage" / "airframes" / f"{a}.toml" for a in ("as350-class", "shaft-only")]
 SCENARIO = {"rigid": REPO / "scenarios" / "forward-rigid.toml", "elastic": REPO / "scenarios" / "forward.toml"}
 
 
-def sweep_file(folder: Path, blades: str, warm: bool, jacobian: bool = False) -> Path:
-    path = folder / f"{blades}-{'warm' if warm else 'cold'}{'-jac' if jacobian else ''}.toml"
+def sweep_file(folder: Path, blades: str, warm: bool, jacobian: bool = False, n_speeds: int = 6) -> Path:
+    path = folder / f"{blades}-{n_speeds}-{'warm' if warm else 'cold'}{'-jac' if jacobian else ''}.toml"
     path.write_text(f"scenario = {json.dumps(str(SCENARIO[blades]))}\n[grid]\n"
-                    f'"flight.speed" = {json.dumps(SPEEDS)}\n'
+                    f'"flight.speed" = {json.dumps(speeds(n_speeds))}\n'
                     f'"fuselage.airframe" = {json.dumps([str(a) for a in AIRFRAMES])}\n'
                     f'[sweep]\nname = "bench-{blades}"\nwarm_start = {str(warm).lower()}\n'
                     f'warm_jacobian = {str(jacobian).lower()}\n')
     return path
 
 
-def bench(blades: str, work: Path, fmus: Path, compare_profiler: bool = False) -> dict:
-    spec = load_sweep(sweep_file(work, blades, False))
-    n = len(spec.points)
+def child_plain(blades: str, sweep_toml: Path, work: Path, fmus: Path) -> dict:
+    """The plain loop, in this (fresh) process: {id: [wall, iterations, converged, cpu]}."""
+    spec = load_sweep(sweep_toml)
     plain = {}
-    t0 = time.perf_counter()
     for p in spec.points:
         t, c = time.perf_counter(), time.process_time()
         r = helicosim.run(SCENARIO[blades], p.overrides, mcap=work / f"plain-{p.id}.mcap", fmu_dir=fmus)
-        plain[p.id] = (time.perf_counter() - t, r.iterations, r.converged, time.process_time() - c)
-    t_plain = time.perf_counter() - t0
-    cpu_plain = sum(v[3] for v in plain.values())
-    out = {"points": n, "plain": t_plain, "plain_cpu": cpu_plain}
-    for workers in (1, 2):
-        d = work / f"{blades}-cold-{workers}"
-        t = time.perf_counter()
-        res = run_sweep(spec, d, workers=workers, fmu_dir=fmus)
-        out[f"sweep{workers}"] = time.perf_counter() - t
-        tab = res.table
-        out[f"inner{workers}"] = sum(tab["wall_time"]) / sum(v[0] for v in plain.values()) - 1.0
-        out[f"cpu{workers}"] = sum(tab["cpu_time"]) / cpu_plain - 1.0
-        out[f"timing{workers}"] = dict(res.timing, points=float(sum(tab["wall_time"])))
-        out[f"failed{workers}"] = res.failed
-        same = all(int(row["iterations"]) == plain[row["id"]][1] for _, row in tab.iterrows())
-        out[f"same_iterations{workers}"] = same
-        out["cold_iterations"] = int(tab["iterations"].sum())
-        out[f"cold_cpu{workers}"] = float(tab["cpu_time"].sum())
-    if compare_profiler:
-        saved = dict(sweep_mod.WORKER_CONFIG)
+        plain[p.id] = [time.perf_counter() - t, r.iterations, r.converged, time.process_time() - c]
+    return plain
+
+
+def child_sweep(sweep_toml: Path, workers: int, out: Path, fmus: Path, profiler: bool = False) -> dict:
+    """One sweep, in this (fresh) process, as `cosim sweep` runs it (load_sweep, then run_sweep)."""
+    if profiler:
         sweep_mod.WORKER_CONFIG.clear()          # Dask's defaults: the profiler on
-        try:
-            t = time.perf_counter()
-            res = run_sweep(spec, work / f"{blades}-cold-1-profiler", workers=1, fmu_dir=fmus)
-            out["sweep1_profiler"] = time.perf_counter() - t
-            out["cpu1_profiler"] = sum(res.table["cpu_time"]) / cpu_plain - 1.0
-            out["inner1_profiler"] = sum(res.table["wall_time"]) / sum(v[0] for v in plain.values()) - 1.0
-        finally:
-            sweep_mod.WORKER_CONFIG.update(saved)
-    warm = run_sweep(load_sweep(sweep_file(work, blades, True)), work / f"{blades}-warm-2", workers=2,
-                     fmu_dir=fmus)
-    out["warm_iterations"] = int(warm.table["iterations"].sum())
-    out["warm_failed"] = warm.failed
-    out["sweep_warm2"] = warm.wall_time
-    out["warm_cpu"] = float(warm.table["cpu_time"].sum())
-    jac = load_sweep(sweep_file(work, blades, True, jacobian=True))
-    nj = run_sweep(jac, work / f"{blades}-warm-jacobian-2", workers=2, fmu_dir=fmus)
-    out["warm_jacobian_iterations"] = int(nj.table["iterations"].sum())
-    out["warm_jacobian_cpu"] = float(nj.table["cpu_time"].sum())
-    out["sweep_warm_jacobian2"] = nj.wall_time
-    out["warm_jacobian_failed"] = nj.failed
-    out["warm_jacobian_given"] = int((nj.table["rotor_jacobian_from"] != "").sum())
+    if os.environ.get("BENCH_SWEEP_START") == "spawn":
+        sweep_mod.FORK_SERVER_PRELOAD.clear()    # Dask's default start: spawned workers
+    shutil.rmtree(out, ignore_errors=True)
+    spec = load_sweep(sweep_toml)
+    t = time.perf_counter()
+    res = run_sweep(spec, out, workers=workers, fmu_dir=fmus)
+    wall = time.perf_counter() - t
+    tab = res.table
+    return {"wall": wall, "timing": res.timing, "cpu_timing": res.cpu_timing, "failed": res.failed,
+            "rows": {row["id"]: [float(row["wall_time"]), float(row["cpu_time"]), int(row["iterations"]),
+                                 row.get("rotor_jacobian_from") or ""]
+                     for _, row in tab.iterrows()}}
+
+
+def in_fresh_process(*args) -> tuple[dict, float]:
+    """This script's child mode in a new process: (its JSON answer, the process's wall time)."""
+    t = time.perf_counter()
+    out = subprocess.run([sys.executable, __file__, "--child", json.dumps([str(a) for a in args])],
+                         check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1]), time.perf_counter() - t
+
+
+def bench(blades: str, work: Path, fmus: Path, repeat: int, compare_profiler: bool = False,
+          n_speeds: int = 6) -> dict:
+    cold = sweep_file(work, blades, False, n_speeds=n_speeds)
+    plain, plain_process = in_fresh_process("plain", blades, cold, work, fmus)
+    n = len(plain)
+    t_plain = sum(v[0] for v in plain.values())
+    cpu_plain = sum(v[3] for v in plain.values())
+    out = {"points": n, "plain": t_plain, "plain_cpu": cpu_plain, "plain_process": plain_process,
+           "runs": {1: [], 2: []}}
+    for r in range(repeat):          # the 1- and 2-worker sweeps in turn, the order alternated
+        for workers in ((1, 2) if r % 2 == 0 else (2, 1)):
+            res, whole = in_fresh_process("sweep", cold, workers, work / f"{blades}-cold-{workers}", fmus)
+            res["process"] = whole
+            out["runs"][workers].append(res)
+    med = statistics.median
+    for workers in (1, 2):
+        runs = out["runs"][workers]
+        out[f"sweep{workers}"] = med(x["wall"] for x in runs)
+        out[f"process{workers}"] = med(x["process"] for x in runs)
+        out[f"inner{workers}"] = med(sum(v[0] for v in x["rows"].values()) / t_plain - 1.0 for x in runs)
+        out[f"cpu{workers}"] = med(sum(v[1] for v in x["rows"].values()) / cpu_plain - 1.0 for x in runs)
+        out[f"timing{workers}"] = {k: med(x["timing"][k] for x in runs) for k in runs[0]["timing"]}
+        out[f"cpu_timing{workers}"] = {k: med(x["cpu_timing"][k] for x in runs) for k in runs[0]["cpu_timing"]}
+        out[f"failed{workers}"] = max(x["failed"] for x in runs)
+        out[f"same_iterations{workers}"] = all(v[2] == plain[i][1] for x in runs for i, v in x["rows"].items())
+        out[f"cold_cpu{workers}"] = med(sum(v[1] for v in x["rows"].values()) for x in runs)
+    out["cold_iterations"] = sum(v[2] for v in out["runs"][2][0]["rows"].values())
+    pairs = list(zip(out["runs"][1], out["runs"][2]))
+    out["speedup"] = med(a["wall"] / b["wall"] for a, b in pairs)
+    out["speedup_range"] = (min(a["wall"] / b["wall"] for a, b in pairs), max(a["wall"] / b["wall"] for a, b in pairs))
+    out["speedup_process"] = med(a["process"] / b["process"] for a, b in pairs)
+    out["speedup_run"] = med(a["timing"]["run"] / b["timing"]["run"] for a, b in pairs)
+    if compare_profiler:
+        res, _ = in_fresh_process("sweep", cold, 1, work / f"{blades}-cold-1-profiler", fmus, "profiler")
+        out["sweep1_profiler"] = res["wall"]
+        out["cpu1_profiler"] = sum(v[1] for v in res["rows"].values()) / cpu_plain - 1.0
+        out["inner1_profiler"] = sum(v[0] for v in res["rows"].values()) / t_plain - 1.0
+    warm, _ = in_fresh_process("sweep", sweep_file(work, blades, True, n_speeds=n_speeds), 2, work / f"{blades}-warm-2", fmus)
+    out["warm_iterations"] = sum(v[2] for v in warm["rows"].values())
+    out["warm_failed"] = warm["failed"]
+    out["sweep_warm2"] = warm["wall"]
+    out["warm_cpu"] = sum(v[1] for v in warm["rows"].values())
+    nj, _ = in_fresh_process("sweep", sweep_file(work, blades, True, jacobian=True, n_speeds=n_speeds), 2,
+                             work / f"{blades}-warm-jacobian-2", fmus)
+    out["warm_jacobian_iterations"] = sum(v[2] for v in nj["rows"].values())
+    out["warm_jacobian_cpu"] = sum(v[1] for v in nj["rows"].values())
+    out["sweep_warm_jacobian2"] = nj["wall"]
+    out["warm_jacobian_failed"] = nj["failed"]
+    out["warm_jacobian_given"] = sum(1 for v in nj["rows"].values() if v[3])
     return out
 
 
 def main() -> None:
+    if len(sys.argv) == 3 and sys.argv[1] == "--child":      # in_fresh_process
+        a = json.loads(sys.argv[2])
+        if a[0] == "plain":
+            res = child_plain(a[1], Path(a[2]), Path(a[3]), Path(a[4]))
+        else:
+            res = child_sweep(Path(a[1]), int(a[2]), Path(a[3]), Path(a[4]), profiler=len(a) > 5)
+        print(json.dumps(res))
+        return
     ap = argparse.ArgumentParser()
     ap.add_argument("--blades", choices=("rigid", "elastic", "both"), default="both")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="pairs of 1- and 2-worker sweeps, in turn (default 3; medians)")
+    ap.add_argument("--speeds", type=int, default=len(SPEEDS),
+                    help="speeds from 20 to 70 m/s, times the 2 airframes (default 6: the 12 points; "
+                         "more shows how the sweep's fixed costs are spread)")
+    ap.add_argument("--start", choices=("forkserver", "spawn"), default="forkserver",
+                    help="how the local workers start: forked from the fork server (the sweep's "
+                         "default) or spawned (Dask's default, the sweep before 15 Dec 2026)")
     ap.add_argument("--out", help="work folder (default: a temporary one, removed)")
     ap.add_argument("--compare-profiler", action="store_true",
                     help="also a 1-worker sweep with Dask's statistical profiler on (Dask's default)")
     args = ap.parse_args()
+    os.environ["BENCH_SWEEP_START"] = args.start       # read by the child processes
     work = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="bench_sweep_"))
     work.mkdir(parents=True, exist_ok=True)
     fmus = work / "fmus"
@@ -137,26 +202,33 @@ def main() -> None:
         build.build_fuselage(a, fmus)
     try:
         for blades in (("rigid", "elastic") if args.blades == "both" else (args.blades,)):
-            r = bench(blades, work, fmus, args.compare_profiler)
+            load = os.getloadavg()[0]
+            r = bench(blades, work, fmus, args.repeat, args.compare_profiler, args.speeds)
             n = r["points"]
-            print(f"\n{blades} blades, {n} points (6 speeds x 2 airframes), forward flight")
-            print(f"  load average before: {os.getloadavg()[0]:.1f} (2-core machine: timings are noisy)")
+            print(f"\n{blades} blades, {n} points ({args.speeds} speeds x 2 airframes), forward flight; every sweep and the "
+                  f"plain loop in a fresh process; {args.repeat} pairs of sweeps, medians; workers: {args.start}")
+            print(f"  load average before: {load:.1f}, after: {os.getloadavg()[0]:.1f} (2-core machine: timings are noisy)")
             print(f"  plain helicosim.run loop      {r['plain']:7.1f} s  {60 * n / r['plain']:6.1f} points/min  "
-                  f"CPU {r['plain_cpu']:.1f} s")
+                  f"CPU {r['plain_cpu']:.1f} s (the runs; the whole process {r['plain_process']:.1f} s)")
             for w in (1, 2):
                 t = r[f"sweep{w}"]
                 print(f"  sweep, {w} worker{'s' if w > 1 else ' '}              {t:7.1f} s  {60 * n / t:6.1f} points/min  "
+                      f"(the whole process {r[f'process{w}']:.1f} s); "
                       f"point wall time in the worker {100 * r[f'inner{w}']:+.1f} %, CPU time "
                       f"{100 * r[f'cpu{w}']:+.1f} % over plain; "
                       f"iterations as plain: {r[f'same_iterations{w}']}; failed {r[f'failed{w}']}")
             print(f"  overhead per point, 1 worker, end to end (cluster start, shipping, results, plots): "
                   f"{100 * (r['sweep1'] - r['plain']) / r['plain']:+.1f} % "
                   f"({(r['sweep1'] - r['plain']) / n:.2f} s a point)")
-            print("  where the 1-worker sweep's time went [s]: "
-                  + ", ".join(f"{k} {v:.2f}" for k, v in r["timing1"].items())
-                  + f" (plain loop {r['plain']:.2f}; run = submission to the last result, points = the sum "
-                  "of the points' wall times in the worker)")
-            print(f"  speed-up 2 workers / 1 worker {r['sweep1'] / r['sweep2']:.2f}")
+            for w in (1, 2):
+                print(f"  where the {w}-worker sweep's time went [s]: "
+                      + ", ".join(f"{k} {v:.2f}" for k, v in r[f"timing{w}"].items())
+                      + "; the client's CPU time: "
+                      + ", ".join(f"{k} {v:.2f}" for k, v in r[f"cpu_timing{w}"].items()))
+            print(f"  (plain loop {r['plain']:.2f} s; run = submission to the last result)")
+            lo, hi = r["speedup_range"]
+            print(f"  speed-up 2 workers / 1 worker: run_sweep {r['speedup']:.2f} (pairs {lo:.2f}-{hi:.2f}); "
+                  f"the whole process {r['speedup_process']:.2f}; the run phase alone {r['speedup_run']:.2f}")
             if "sweep1_profiler" in r:
                 print(f"  sweep, 1 worker, Dask's profiler on {r['sweep1_profiler']:7.1f} s  point wall time in the "
                       f"worker {100 * r['inner1_profiler']:+.1f} %, CPU time {100 * r['cpu1_profiler']:+.1f} % over plain")

@@ -462,12 +462,15 @@ class SweepResult:
     csv: Path
     plots: list[Path] = field(default_factory=list)
     wall_time: float = 0.0
-    # the client's phases [s]: load (the sweep file and every point's scenario), build (the FMU
-    # builds or their hash check), cluster (start or connect), run (submission to the last
-    # result), preload (waiting for the background imports of pandas and matplotlib), results
-    # (the table), plots, close (waiting for the client and the local cluster to close, which
-    # they do in the background from the end of run on)
+    # the client's phases [s]: load (the sweep file and every point's scenario), build (the
+    # fork server's start and the FMU builds or their hash check), cluster (start or connect),
+    # run (submission to the last result), preload (waiting for the background imports of
+    # pandas and matplotlib), results (the table), plots, close (waiting for the client and the
+    # local cluster to close, which they do in the background from the end of run on)
     timing: dict[str, float] = field(default_factory=dict)
+    # this process's CPU time in each phase [s] (all its threads: with the local cluster, the
+    # scheduler's and the nannies' event loop, the background imports)
+    cpu_timing: dict[str, float] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
@@ -523,12 +526,56 @@ def _close_cluster(client, cluster) -> None:
             pass
 
 
-def _start_client(scheduler: str | None, workers: int | None):
+# the local cluster's worker processes are forked from a fork server that imported these first
+# (docs/sweeps.md, "What runs where"); empty: Dask's default, spawned workers
+FORK_SERVER_PRELOAD = ["helicosim.sweep_worker_preload"]
+
+
+def _start_fork_server() -> bool:
+    """Start the fork server the local cluster's workers are forked from, if the platform has
+    one (not Windows): a process of its own, started now with the workers' environment
+    (distributed.nanny.pre-spawn-environ: one BLAS/OpenMP thread, ..., which numpy and glibc
+    read only at their start, so they must be set before the preload), importing
+    FORK_SERVER_PRELOAD on a free core while this process checks the FMUs, imports Dask and
+    starts the scheduler. Returns whether the workers can be forked from it. A fork server
+    already running in this process (an earlier sweep's) is reused as it is."""
+    import multiprocessing
+    if not FORK_SERVER_PRELOAD or "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver
+
+    import dask
+    multiprocessing.get_context("forkserver").set_forkserver_preload(FORK_SERVER_PRELOAD)
+    env = dict(os.environ)
+    try:
+        os.environ.update({k: str(v) for k, v in
+                           (dask.config.get("distributed.nanny.pre-spawn-environ") or {}).items()})
+        forkserver.ensure_running()
+    except Exception:
+        return False
+    finally:
+        os.environ.clear()
+        os.environ.update(env)
+    # Dask would otherwise, at the first nanny's start, import its own preload list in this
+    # process (numpy, pandas, ...: 0.3 s on the client's critical path) for a fork server
+    # that is already running
+    try:
+        import distributed.utils
+        distributed.utils._forkserver_preload_set = True
+    except Exception:
+        pass
+    return True
+
+
+def _start_client(scheduler: str | None, workers: int | None, forked: bool = False):
+    """A client of the cluster at `scheduler`, or of a new local cluster of `workers`
+    processes: forked from the fork server when `forked` (_start_fork_server), else spawned."""
     import logging
 
-    from distributed import Client, LocalCluster
     if scheduler:
+        from distributed import Client
         return Client(scheduler, timeout="20s"), None
+    from distributed import Client, LocalCluster
     import signal
     n = workers or os.cpu_count() or 1
     # the worker processes ignore SIGINT (inherited; Python keeps an ignored SIGINT): a Ctrl-C
@@ -541,7 +588,9 @@ def _start_client(scheduler: str | None, workers: int | None):
     env = dict(os.environ)
     import dask
     try:
-        with dask.config.set(WORKER_CONFIG):     # the nannies pass this config to their workers
+        config = dict(WORKER_CONFIG, **({"distributed.worker.multiprocessing-method": "forkserver"}
+                                        if forked else {}))
+        with dask.config.set(config):     # the nannies pass this config to their workers
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)
     finally:
@@ -573,12 +622,14 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     t_start = time.perf_counter()
     spec = sweep if isinstance(sweep, SweepSpec) else load_sweep(sweep)
     timing: dict[str, float] = {}
-    tick = [time.perf_counter()]
+    cpu_timing: dict[str, float] = {}
+    tick = [time.perf_counter(), time.process_time()]
 
     def phase(name):
-        now = time.perf_counter()
+        now, cpu = time.perf_counter(), time.process_time()
         timing[name] = timing.get(name, 0.0) + now - tick[0]
-        tick[0] = now
+        cpu_timing[name] = cpu_timing.get(name, 0.0) + cpu - tick[1]
+        tick[:] = [now, cpu]
 
     phase("load")
     emit = progress or (lambda e, d: None)
@@ -601,6 +652,9 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     preload = closer = None
     finished_run = False
     if todo:
+        # first: the fork server imports the workers' stack while this process checks the
+        # FMUs, imports Dask and starts the scheduler
+        forked = scheduler is None and _start_fork_server()
         fmu_dir = Path(fmu_dir)
         rotor_path = Path(build.build_rotor(fmu_dir)).resolve()
         fuselage_paths: dict[str, Path] = {}
@@ -618,7 +672,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                 fuselage_paths[p.id] = by_airframe[af]
 
         phase("build")
-        client, cluster = _start_client(scheduler, workers)
+        client, cluster = _start_client(scheduler, workers, forked)
         phase("cluster")
         try:
             mode = ship if ship != "auto" else ("bytes" if scheduler else "path")
@@ -795,7 +849,8 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     missing = len(spec.points) - sum(1 for s in statuses if isinstance(s, str))
     return SweepResult(spec=spec, directory=out, table=table, ran=ran, skipped=skipped,
                        failed=n_failed, missing=missing, interrupted=interrupted, parquet=parquet,
-                       csv=csv, plots=plots, wall_time=time.perf_counter() - t_start, timing=timing)
+                       csv=csv, plots=plots, wall_time=time.perf_counter() - t_start, timing=timing,
+                       cpu_timing=cpu_timing)
 
 
 # --------------------------------------------------------------------------- outputs

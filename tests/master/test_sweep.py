@@ -125,7 +125,7 @@ def test_local_workers_run_without_the_statistical_profiler():
 
     from helicosim import sweep as sweep_mod
     before = dask.config.get("distributed.worker.profile.enabled")
-    client, cluster = sweep_mod._start_client(None, 1)
+    client, cluster = sweep_mod._start_client(None, 1, sweep_mod._start_fork_server())
     try:
         flags = client.run(lambda dask_worker: ("profile" in dask_worker.periodic_callbacks,
                                                 dask.config.get("distributed.worker.profile.enabled")))
@@ -140,6 +140,43 @@ def test_local_workers_run_without_the_statistical_profiler():
     assert list(slow.values()) == [["1s", "1s", "2s"]], slow
     assert dask.config.get("distributed.worker.profile.enabled") == before
     assert dask.config.get("distributed.admin.tick.interval") == "20ms"      # the client's own
+
+
+def _worker_state():
+    import signal
+    return {"preloaded": "helicosim.sweep_worker_preload" in sys.modules,
+            "scipy.linalg": "scipy.linalg" in sys.modules,
+            "sigint_ignored": signal.getsignal(signal.SIGINT) == signal.SIG_IGN,
+            "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+            "parent": os.getppid()}
+
+
+@pytest.mark.parametrize("forked", [True, False])
+def test_local_workers_start_with_the_stack_imported_and_sigint_ignored(forked, monkeypatch):
+    """The local cluster's workers are forked from the fork server (helicosim.sweep.
+    _start_fork_server) that imported helicosim.sweep_worker_preload, with the workers' one
+    BLAS thread set before numpy's import and SIGINT ignored (a Ctrl-C is the client's); with
+    no fork server (FORK_SERVER_PRELOAD empty, as on a platform without one) they are spawned
+    as Dask does by default, SIGINT still ignored, the stack imported at the first point. The
+    client's environment is left as it was."""
+    from helicosim import sweep as sweep_mod
+    if not forked:
+        monkeypatch.setattr(sweep_mod, "FORK_SERVER_PRELOAD", [])
+    env = dict(os.environ)
+    started = sweep_mod._start_fork_server()
+    assert started == forked and dict(os.environ) == env
+    client, cluster = sweep_mod._start_client(None, 1, started)
+    try:
+        state = list(client.run(_worker_state).values())
+    finally:
+        client.close()
+        cluster.close()
+    assert dict(os.environ) == env
+    assert len(state) == 1
+    st = state[0]
+    assert st["sigint_ignored"] and st["blas_threads"] == "1"
+    assert st["preloaded"] == forked and st["scipy.linalg"] == forked
+    assert (st["parent"] != os.getpid()) == forked      # forked from the fork server, not from here
 
 
 def test_warm_start_chains_and_agreement(tmp_path):
@@ -402,8 +439,18 @@ def test_a_dead_worker_is_a_failed_point_and_the_sweep_goes_on(tmp_path):
             running = [d for d in (out / "points").glob("*") if (d / "run.mcap").is_file()
                        and not (d / "row.json").is_file()] if (out / "points").is_dir() else []
             if running:
-                workers = [c for c in psutil.Process().children(recursive=True)
-                           if "spawn_main" in " ".join(c.cmdline())]
+                # the worker process is the one writing the point's MCAP log (whether the
+                # local cluster's workers are forked from the fork server or spawned)
+                workers = []
+                for c in psutil.Process().children(recursive=True):
+                    try:
+                        if any(Path(f.path).parent == running[0] for f in c.open_files()):
+                            workers.append(c)
+                    except psutil.Error:
+                        pass
+                if not workers:
+                    time.sleep(0.05)
+                    continue
                 assert len(workers) == 1
                 os.kill(workers[0].pid, signal.SIGKILL)
                 killed = running[0].name
