@@ -130,3 +130,23 @@ def test_fmus_validate(which, rotor_fmu, fuselage_fmu):
     from fmpy.validation import validate_fmu
     problems = validate_fmu(str(rotor_fmu if which == "rotor" else fuselage_fmu))
     assert problems == []
+
+
+def test_model_description_is_parsed_once_per_file_version(fuselage_fmu, tmp_path):
+    """helicosim.fmu.read_description: the same object for the same file, the same contents
+    as fmpy's own parse, and a new parse when the file changes (a rebuilt FMU in place)."""
+    import os
+    import shutil
+
+    from helicosim import fmu as fmu_mod
+    copy = tmp_path / "f.fmu"
+    shutil.copy(fuselage_fmu, copy)
+    a = fmu_mod.read_description(copy)
+    assert fmu_mod.read_description(copy) is a
+    direct = read_model_description(str(copy), validate=False)
+    assert [(v.name, v.valueReference, v.causality) for v in a.modelVariables] == \
+           [(v.name, v.valueReference, v.causality) for v in direct.modelVariables]
+    st = copy.stat()
+    os.utime(copy, ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
+    b = fmu_mod.read_description(copy)
+    assert b is not a and b.guid == a.guid

@@ -33,11 +33,11 @@ def _check(name, var, typ, causality, variabilities) -> list[str]:
 
 def check_fuselage_fmu(path) -> list[str]:
     """Every missing or mismatched junction-contract variable of the FMU at `path`."""
-    from fmpy import read_model_description
+    from .fmu import read_description
 
     path = Path(path)
     try:
-        md = read_model_description(str(path), validate=False)
+        md = read_description(path)
     except Exception as exc:          # not a file, not a zip, bad XML, ...
         return [f"{path}: cannot read the FMU's modelDescription.xml: " + " ".join(str(exc).split())]
     problems = []

@@ -35,6 +35,31 @@ from .errors import FmuError
 STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
 
+# parsed modelDescriptions by (path, size, mtime): parsing the rotor FMU's 3700 variables costs
+# about 0.06 s and a coupled run read its two FMUs' three times (0.17 s of a 0.47 s rigid-blade
+# run, measured with cProfile); a rebuilt FMU has another size or mtime and is read again
+_DESCRIPTIONS: dict[tuple[str, int, int], Any] = {}
+_DESCRIPTIONS_KEPT = 16
+
+
+def read_description(path):
+    """fmpy's read_model_description(path, validate=False), parsed once per file version.
+
+    validate=False: schema validation costs ~0.15 s for the 3700-variable rotor; the FMUs
+    are validated by their own tests (fmpy validate) and `cosim check`. The object returned
+    is shared: read it, never change it."""
+    path = Path(path).resolve()
+    st = path.stat()
+    key = (str(path), st.st_size, st.st_mtime_ns)
+    md = _DESCRIPTIONS.get(key)
+    if md is None:
+        md = read_model_description(str(path), validate=False)
+        if len(_DESCRIPTIONS) >= _DESCRIPTIONS_KEPT:
+            _DESCRIPTIONS.pop(next(iter(_DESCRIPTIONS)))
+        _DESCRIPTIONS[key] = md
+    return md
+
+
 def sha256_file(path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -85,9 +110,7 @@ class Fmu:
         self._unzipdir = None
         self.slave = None
         try:
-            # validate=False: schema validation costs ~0.15 s for the 3700-variable rotor;
-            # the FMUs are validated by their own tests (fmpy validate) and `cosim check`
-            self.model_description = read_model_description(str(self.path), validate=False)
+            self.model_description = read_description(self.path)
         except Exception as exc:  # not an FMU, or a broken one
             raise FmuError(role, "read modelDescription", f"{self.path}: {exc}") from None
         md = self.model_description

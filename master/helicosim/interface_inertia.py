@@ -24,8 +24,8 @@ CHOICES = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneou
 
 
 def _fuselage_variables(fuselage_path) -> set[str]:
-    from fmpy import read_model_description
-    md = read_model_description(str(fuselage_path), validate=False)
+    from .fmu import read_description
+    md = read_description(fuselage_path)
     return {v.name for v in md.modelVariables}
 
 

@@ -141,8 +141,8 @@ def notes(scenario) -> list[str]:
 def _typed(path, values: dict) -> list[tuple[str, str, str]]:
     """(name, FMI type, value text) of every non-None value, typed by the FMU's
     modelDescription; a name the FMU lacks is an error (a wrong contract)."""
-    from fmpy import read_model_description
-    md = read_model_description(str(path), validate=False)
+    from .fmu import read_description
+    md = read_description(path)
     types = {v.name: v.type for v in md.modelVariables}
     out = []
     for name, value in values.items():
