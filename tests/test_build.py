@@ -64,3 +64,41 @@ def test_bad_airframe_is_a_one_line_input_error(tmp_path, capsys):
     assert len(lines) == 1 and "bad.toml" in lines[0] and "springs[1].nodes" in lines[0] \
         and "nowhere" in lines[0], err
     assert "Traceback" not in err
+
+
+def test_fmu_carries_hash_checked_bytecode_of_its_python_package(rotor_fmu, tmp_path):
+    """Every Python file under resources/ has its bytecode beside it for this interpreter,
+    hash-checked (PEP 552: flags 0b11 and the source hash importlib computes), so an
+    unzipped FMU is imported without compiling its package; and an instance imports it from
+    that bytecode (no source compiled from the extracted folder)."""
+    import importlib.util
+    import subprocess
+    import sys
+    import zipfile
+    with zipfile.ZipFile(rotor_fmu) as z:
+        names = set(z.namelist())
+        sources = [n for n in names if n.startswith("resources/") and n.endswith(".py")]
+        assert len(sources) > 20
+        for n in sources:
+            pyc = importlib.util.cache_from_source(n)
+            assert pyc in names, n
+            data = z.read(pyc)
+            assert data[:4] == importlib.util.MAGIC_NUMBER, n
+            assert int.from_bytes(data[4:8], "little") == 0b11, n     # hash-based, checked
+            assert data[8:16] == importlib.util.source_hash(z.read(n)), n
+    probe = (
+        "import sys, importlib._bootstrap_external as be\n"
+        "seen = []\n"
+        "orig = be.SourceLoader.source_to_code\n"
+        "def s2c(self, data, path, **kw):\n"
+        "    seen.append(path)\n"
+        "    return orig(self, data, path, **kw)\n"
+        "be.SourceLoader.source_to_code = s2c\n"
+        "from helicosim.fmu import Fmu\n"
+        "f = Fmu(sys.argv[1], 'rotor')\n"
+        "print([p for p in seen if 'helicosim-rotor-' in p])\n"
+        "f.close()\n")
+    out = subprocess.run([sys.executable, "-c", probe, str(rotor_fmu)], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout

@@ -212,22 +212,58 @@ def _provide_directional_derivative(xml: bytes) -> bytes:
     return text.encode("utf-8")
 
 
+def _bytecode(member: str, source: bytes, scratch: Path) -> tuple[str, bytes] | None:
+    """(zip name, bytes) of the hash-checked bytecode of the FMU's Python file `member`
+    (PEP 552), for this interpreter's version, or None when it does not compile.
+
+    An FMU is unzipped into a new folder for every instance, so without bytecode in the FMU
+    the first instance in a process compiled the FMU's Python package from source (0.18 s of
+    a `cosim run`, measured with cProfile). The bytecode is checked against a hash of the
+    source, not its mtime (unzipping does not keep mtimes), so it is used exactly when the
+    source is the one it was compiled from, and deterministic (no timestamp: the same
+    sources give the same FMU). Another Python version looks for its own cache tag and
+    compiles from source as before."""
+    import importlib.util
+    import py_compile
+    src = scratch / "source.py"
+    out = scratch / "source.pyc"
+    src.write_bytes(source)
+    try:
+        py_compile.compile(str(src), cfile=str(out), dfile=member, doraise=True,
+                           invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+    except py_compile.PyCompileError:
+        return None
+    return importlib.util.cache_from_source(member), out.read_bytes()
+
+
 def _repack(built: Path, name: str, wrapper: Path | None, env: dict,
             directional_derivative: bool = False) -> None:
-    """Replace the linux64 binary by `wrapper` (if given) and add resources/python_env.json;
-    with the native wrapper, declare the slave's directional derivatives."""
+    """Replace the linux64 binary by `wrapper` (if given), add resources/python_env.json and
+    the bytecode of every Python file under resources/ (_bytecode); with the native
+    wrapper, declare the slave's directional derivatives."""
     target = f"binaries/linux64/{name}.so"
     repacked = built.with_suffix(".repack")
-    with zipfile.ZipFile(built) as src, zipfile.ZipFile(repacked, "w", zipfile.ZIP_DEFLATED) as dst:
+    with zipfile.ZipFile(built) as src, zipfile.ZipFile(repacked, "w", zipfile.ZIP_DEFLATED) as dst, \
+            tempfile.TemporaryDirectory(prefix="helicosim_pyc_") as scratch:
+        members = set(src.namelist())
         for item in src.infolist():
             if wrapper is not None and item.filename == target:
                 continue
             if item.filename == "resources/python_env.json":
                 continue
+            if "__pycache__/" in item.filename or item.filename.endswith(".pyc"):
+                continue      # written below, from the sources, for this interpreter
             data = src.read(item.filename)
             if item.filename == "modelDescription.xml" and wrapper is not None and directional_derivative:
                 data = _provide_directional_derivative(data)
             dst.writestr(item, data)
+            if item.filename.startswith("resources/") and item.filename.endswith(".py"):
+                pyc = _bytecode(item.filename, data, Path(scratch))
+                if pyc is not None and pyc[0] not in members:
+                    info = zipfile.ZipInfo(pyc[0], date_time=(2020, 1, 1, 0, 0, 0))
+                    info.external_attr = 0o644 << 16
+                    info.compress_type = zipfile.ZIP_DEFLATED
+                    dst.writestr(info, pyc[1])
         if wrapper is not None:
             info = zipfile.ZipInfo(target, date_time=(2020, 1, 1, 0, 0, 0))
             info.external_attr = 0o755 << 16
