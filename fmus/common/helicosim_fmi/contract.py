@@ -121,7 +121,12 @@ def station_variables(station: str) -> list[str]:
 INERTIA_PAIRS = tuple((a, b) for i, a in enumerate(JUNCTION) for b in JUNCTION[i:])
 ROTOR_INERTIA_REMOVED = "hub.inertia_removed"
 ROTOR_INERTIA_MODEL = "hub.inertia_model"      # optional rotor parameter: which inertia
-ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous", "step")
+ROTOR_INERTIA_MODELS = ("rigid-body", "blade-passage", "instantaneous", "step", "current")
+# "current": the instantaneous inertia at the CURRENT blade state, re-evaluated at every
+# transient communication point (the flapped blades of forward flight); the fuselage then
+# takes it every step through its junction.mass_input.<a>_<b> inputs with
+# junction.mass_from_input = true (docs/interface-inertia.md, forward flight)
+FUSELAGE_MASS_FROM_INPUT = "junction.mass_from_input"   # optional fuselage Boolean parameter
 ROTOR_INERTIA_STEP = "hub.inertia_step"        # optional rotor parameter: the step of the "step" inertia [s]
 
 
@@ -160,6 +165,11 @@ def rotor_inertia_names() -> list[str]:
 
 def junction_mass_names() -> list[str]:
     return [f"junction.mass.{a}_{b}" for a, b in INERTIA_PAIRS]
+
+
+def junction_mass_input_names() -> list[str]:
+    """The fuselage's optional junction-mass INPUTS (used with junction.mass_from_input)."""
+    return [f"junction.mass_input.{a}_{b}" for a, b in INERTIA_PAIRS]
 
 
 def inertia_entries(matrix) -> list[float]:
@@ -283,6 +293,13 @@ def describe(name: str) -> tuple[str, str] | None:
                         f"({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
             return (f"lumped junction mass (the rotor's inertia moved to the fuselage), R0, entry "
                     f"({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
+        return None
+    if name.startswith("junction.mass_input.") and len(parts) == 3:
+        ab = parts[2].split("_")
+        if len(ab) == 2 and tuple(ab) in INERTIA_PAIRS:
+            return (f"lumped junction mass of the current step (transient mode, used with "
+                    f"{FUSELAGE_MASS_FROM_INPUT} = true: the rotor's rotor.inertia.* of hub.inertia_model = "
+                    f"'current'), R0, entry ({ab[0]}, {ab[1]}) of the symmetric 6x6 matrix", _inertia_unit(*ab))
         return None
     if name.startswith(("rotor.damping.", "junction.damping.")) and len(parts) == 3:
         ab = parts[2].split("_")

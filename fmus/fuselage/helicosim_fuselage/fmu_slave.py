@@ -18,7 +18,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .airframe import load_airframe
@@ -73,6 +73,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             "out_sp": np.zeros((ns, 3, NC)), # station.<s>.periodic.ax|ay|az.*
             "out_st": np.zeros((ns, 3)),     # station.<s>.acc.x|y|z
             "integrator": None,              # Newmark state (transient)
+            "in_m": np.zeros((6, 6)),        # junction.mass_input.<a>_<b> (symmetric)
             "time": None,
         }
         self._periodic = None
@@ -115,6 +116,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         self._register_junction_mass()
         self._register_junction_damping()
         self._register_transient_options()
+        self._register_junction_mass_input()
 
     # ------------------------------------------------------------------ variables
     def _register_junction_mass(self):
@@ -141,6 +143,32 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             self.register_variable(Real(
                 name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed, start=0.0,
                 description=description, getter=lambda i=i, j=j: float(getattr(self, attr)[i, j]), setter=setter))
+
+    def _register_junction_mass_input(self):
+        """junction.mass_input.<a>_<b> (21 inputs, a symmetric 6x6) and the Boolean parameter
+        junction.mass_from_input (default false): when true, the transient march's junction
+        mass at each step is the current input instead of junction.mass.*, whose matrix stays
+        factorized (the difference is a rank-6 Woodbury update, transient.NewmarkIntegrator).
+        The rotor's hub.inertia_model = "current" outputs rotor.inertia.* for them
+        (docs/interface-inertia.md, forward flight). Periodic mode ignores the inputs."""
+        self.mass_from_input = False
+        self.register_variable(Boolean(
+            contract.FUSELAGE_MASS_FROM_INPUT, causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed, start=False,
+            description="transient mode: true = the junction mass of each step is the current "
+                        "junction.mass_input.* (the rotor's rotor.inertia.* of hub.inertia_model = 'current'); "
+                        "false = the constant junction.mass.*",
+            getter=lambda: bool(self.mass_from_input),
+            setter=lambda v: setattr(self, "mass_from_input", bool(v))))
+        for (a, b), name in zip(contract.INERTIA_PAIRS, contract.junction_mass_input_names()):
+            i, j = contract.JUNCTION.index(a), contract.JUNCTION.index(b)
+
+            def setter(v, i=i, j=j):
+                self._s["in_m"][i, j] = self._s["in_m"][j, i] = float(v)
+            self.register_variable(Real(
+                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, start=0.0,
+                description="lumped junction mass of the current step, R0 [kg, kg m, kg m^2]",
+                getter=lambda i=i, j=j: float(self._s["in_m"][i, j]), setter=setter))
 
     def _register_transient_options(self):
         """transient.start and transient.rho_inf: how the transient march starts and its
@@ -267,6 +295,10 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
         f_hub = self._s["in_t"]
         if not np.all(np.isfinite(f_hub)):
             self._fail("non-finite hub-load input")
+        if self.mass_from_input:     # this step's junction mass: the input, on the factorized parameter's
+            if not np.all(np.isfinite(self._s["in_m"])):
+                self._fail("non-finite junction.mass_input.* input")
+            self._integrator.mass_delta = self._s["in_m"] - self.junction_mass
         m = self.model
         self._integrator.step(m.B @ f_hub, h, start=self.transient_start, hub=f_hub)
         it = self._integrator
@@ -284,7 +316,8 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
     def _extra_state(self):
         return {"mode": self.mode, "omega": self.omega, "harmonics": self.harmonics,
                 "junction_mass": self.junction_mass.copy(), "junction_damping": self.junction_damping.copy(),
-                "transient": (self.transient_start, self.transient_rho_inf)}
+                "transient": (self.transient_start, self.transient_rho_inf),
+                "mass_from_input": self.mass_from_input}
 
     def _restore_extra(self, extra) -> None:
         self.mode, self.omega, self.harmonics = extra["mode"], extra["omega"], extra["harmonics"]
@@ -294,6 +327,7 @@ class FuselageSlave(metadata.Described, slave_state.GuardedStep, slave_state.Sna
             self.junction_damping = extra["junction_damping"].copy()
         if "transient" in extra:
             self.transient_start, self.transient_rho_inf = extra["transient"]
+        self.mass_from_input = bool(extra.get("mass_from_input", False))
         if self._integrator is not None:      # re-sync the Newmark integrator with `_s`
             if self._s["integrator"] is None:
                 self._integrator = None

@@ -35,6 +35,7 @@ rotor_period there is none (model.load_stiffness).
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .model import FuselageModel, LowRankSolver
@@ -60,6 +61,11 @@ class NewmarkIntegrator:
         self.started = False
         self._solvers: dict[float, LowRankSolver] = {}
         self._mass_solver = None
+        # a time-varying part of the junction mass (the fuselage FMU's junction.mass_input.*
+        # minus its junction.mass.*): 6x6 in junction coordinates, None = none. It enters the
+        # step matrix as a rank-6 Woodbury update of the factorization (_solve), no refactorization.
+        self.mass_delta: np.ndarray | None = None
+        self._junction_z = None               # (solver, A^-1 B, B^T A^-1 B) of the update
         self.rho_inf = float(rho_inf)
         r = self.rho_inf
         self.alpha_m = (2 * r - 1) / (r + 1)
@@ -158,6 +164,32 @@ class NewmarkIntegrator:
             self._solvers[h] = LowRankSolver(a, u, s)
         return self._solvers[h]
 
+    def _inertia_times(self, x: np.ndarray) -> np.ndarray:
+        """(M + the junction mass, + B mass_delta B^T) x."""
+        out = self.model.inertia() @ x
+        if self.mass_delta is not None:
+            B = self.model.B
+            out = out + B @ (self.mass_delta @ (B.T @ x))
+        return out
+
+    def _solve(self, h: float, rhs: np.ndarray) -> np.ndarray:
+        """Solve the step matrix A + g1 B D B^T (D = mass_delta) for rhs: the factorized A
+        (_solver) and the Woodbury identity for the rank-6 junction term,
+
+            (A + B (g1 D) B^T)^-1 = A^-1 - Z (I + g1 D G)^-1 g1 D B^T A^-1,  Z = A^-1 B, G = B^T Z,
+
+        (no inverse of D, which may be singular); Z costs 6 solves once per factorization."""
+        solver = self._solver(h)
+        x = solver.solve(rhs)
+        if self.mass_delta is None:
+            return x
+        if self._junction_z is None or self._junction_z[0] is not solver:
+            Z = solver.solve(self.model.B)
+            self._junction_z = (solver, Z, self.model.B.T @ Z)
+        _, Z, G = self._junction_z
+        g1d = self._gains(h)[0] * self.mass_delta
+        return x - Z @ np.linalg.solve(np.eye(6) + g1d @ G, g1d @ (self.model.B.T @ x))
+
     def _internal_force(self, u, v):
         """C v + K u + trim + modal damping (everything but inertia), reduced DOFs."""
         m = self.model
@@ -181,6 +213,9 @@ class NewmarkIntegrator:
             self._record()                   # the history starts here
         r = f - self._internal_force(self.u, self.v)
         mi = m.inertia()
+        if self.mass_delta is not None:
+            b = sp.csc_matrix(m.B)
+            mi = (mi + b @ sp.csc_matrix(self.mass_delta) @ b.T).tocsc()
         md = np.abs(mi.diagonal()) > 0
         a = np.zeros(m.n)
         if np.any(md):
@@ -249,7 +284,10 @@ class NewmarkIntegrator:
     def _step_newmark(self, f: np.ndarray, h: float):
         m = self.model
         u, v, a = self.u, self.v, self.a
-        rhs = f + m.inertia() @ ((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
+        if self.mass_delta is None:
+            rhs = f + m.inertia() @ ((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
+        else:
+            rhs = f + self._inertia_times((4.0 / h**2) * u + (4.0 / h) * v + a) + m.C @ ((2.0 / h) * u + v)
         if self._implicit_trim():
             kp, kd, ki = m.trim_gains
             mr = m.M @ m.R
@@ -258,7 +296,7 @@ class NewmarkIntegrator:
         md = m.damping_lowrank()
         if md is not None:
             rhs = rhs + md[0] @ (md[1] * (md[0].T @ ((2.0 / h) * u + v)))
-        un = self._solver(h).solve(rhs)
+        un = self._solve(h, rhs)
         vn = (2.0 / h) * (un - u) - v
         an = (4.0 / h**2) * (un - u) - (4.0 / h) * v - a
         if self._implicit_trim():
@@ -277,7 +315,7 @@ class NewmarkIntegrator:
         vt = v + h * ((1 - g) * p + g * p0)
         g1, g2 = self._gains(h)
         w = g2 * ut - vt                                  # v+ = g2 u+ - w
-        rhs = f + m.inertia() @ (g1 * ut) + m.C @ w
+        rhs = f + self._inertia_times(g1 * ut) + m.C @ w
         if self._implicit_trim():
             kp, kd, ki = m.trim_gains
             mr = m.M @ m.R
@@ -286,7 +324,7 @@ class NewmarkIntegrator:
         md = m.damping_lowrank()
         if md is not None:
             rhs = rhs + md[0] @ (md[1] * (md[0].T @ w))
-        un = self._solver(h).solve(rhs)
+        un = self._solve(h, rhs)
         an = g1 * (un - ut)
         vn = g2 * un - w
         pn = p0 + (1 - af) / (1 - am) * an

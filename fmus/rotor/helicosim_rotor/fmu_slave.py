@@ -26,7 +26,7 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .fmi import InputError, contract, fourier, metadata, slave_state
-from .hub_inertia import effective_inertia, instantaneous_damping, model_inertia, step_inertia
+from .hub_inertia import current_inertia, effective_inertia, instantaneous_damping, model_inertia, step_inertia
 from .kinematics import HubMotion
 from .parameters import BY_NAME, KEYS, start_values, validate
 from .rotor import RotorModel
@@ -156,7 +156,9 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
                         "'rigid-body' (undeformed rotor, M_rr), 'blade-passage' (the blades' "
                         "dynamic inertia at N_b Omega), 'instantaneous' (at infinite frequency) or 'step' "
                         "(within one transient step of hub.inertia_step: what an explicit coupling at that "
-                        "step needs on the fuselage)",
+                        "step needs on the fuselage) or 'current' (transient mode: the instantaneous inertia at "
+                        "the current blade state, re-evaluated at every communication point, the one removed "
+                        "at that step; periodic mode: as 'instantaneous')",
             getter=lambda: s["inertia_model"], setter=lambda v: s.__setitem__("inertia_model", str(v))))
         self.register_variable(Real(
             contract.ROTOR_INERTIA_STEP, causality=Fmi2Causality.parameter,
@@ -236,6 +238,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
                                      f"must be a finite step >= 0 s, got {s['inertia_step']!r}")
                 s["inertia"] = step_inertia(mdl, s["inertia_step"] or None)
             else:
+                # "current": q = 0's instantaneous inertia until the transient start state's
+                # (_initial_transient_outputs) and every step's (_transient_step) replace it
                 s["inertia"] = (model_inertia(mdl) if kind == "rigid-body" else
                                 effective_inertia(mdl, mdl.nb * mdl.omega if kind == "blade-passage" else None))
             s["damping"] = instantaneous_damping(mdl) if s["damping_removed"] else np.zeros((6, 6))
@@ -383,6 +387,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         m.start_transient(0.0, hub=hub)
         try:
             out = m.transient_outputs(hub)
+            if s["inertia_model"] == "current":     # the start state's inertia
+                s["inertia"] = current_inertia(m, hub)
         finally:
             m.transient = None
         if np.all(np.isfinite(out["loads"])):
@@ -398,6 +404,8 @@ class RotorSlave(metadata.Described, slave_state.GuardedStep, slave_state.Snapsh
         out = m.transient_outputs(hub)
         if not np.all(np.isfinite(out["loads"])):
             self._fail(f"transient rotor response diverged at t={t + h:.6g} s")
+        if s["inertia_model"] == "current":     # removed and output: the same matrix, this state's
+            s["inertia"] = current_inertia(m, hub)
         s["hub"][:] = (out["loads"] + (s["inertia"] @ s["j_acc"] if s["inertia_removed"] else 0.0)
                           + (s["damping"] @ s["j_vel"] if s["damping_removed"] else 0.0))
         s["blade"][:] = 0.0

@@ -280,3 +280,65 @@ def instantaneous_damping(model, eps: float = 1e-6) -> np.ndarray:
         Mi[np.ix_(kk, kk)] = np.linalg.inv(Cm[np.ix_(kk, kk)])
         out = out + La @ Mi @ Rv[k] + Lv @ Mi @ Ra[k] - La @ Mi @ B @ Mi @ Ra[k]
     return 0.5 * (out + out.T)
+
+
+def _loads_per_blade(model, blade, q, qd, qdd, env) -> np.ndarray:
+    """(nb, 6) hub loads of each blade in R0 (model._loads_R0 before the sum over blades)."""
+    L = blade.loads(q, qd, qdd, env)
+    E = env.frame.E
+    F = np.einsum("...ij,...j->...i", E, L.force)
+    M = np.einsum("...ij,...j->...i", E, L.moment)
+    return np.real(np.concatenate([F, M], axis=-1))
+
+
+def current_inertia(model, hub: HubMotion) -> np.ndarray:
+    """The rotor's instantaneous inertia about the hub centre AT THE CURRENT TRANSIENT STATE
+    (hub.inertia_model = "current"; docs/interface-inertia.md, forward flight): at the march's
+    state (t, q, qd, qdd, lambda0) and the hub motion `hub` (the junction input held over the
+    last step), with blade k's equations Cm_k qdd + Ra_k a + (terms without acceleration) = 0
+    and its hub loads L_k = Pa_k a + La_k qdd + ...,
+
+        M(q) = -sum_k (Pa_k - La_k Cm_k^-1 Ra_k),
+
+    the effective_inertia(model, None) / instantaneous_damping expansion's s^2 term, but at
+    the flapped (deformed) blades instead of q = 0 / the start state: a hinged blade's inertia
+    about the hub changes around the revolution in forward flight (its 1/rev flapping tilts
+    the blades' mass out of the disc plane: roll-yaw products). The blade equations and the
+    loads are linear in the accelerations (qdd, a, alpha), so unit differences about the
+    current state are exact (no step-size error). Quasi-static DOFs (the transient blade's
+    mask) carry no relative inertia and are left out of Cm, as in instantaneous_damping.
+    Cost: 8 + ndof evaluations of the blade residual and loads (all blades at once)."""
+    st = model.transient
+    blade, nb = model.transient_blade, model.nb
+    q, qd, qdd = st["q"], st["qd"], st["qdd"]
+    n = blade.ndof
+
+    def env_for(acc6):
+        h = HubMotion(hub.disp, hub.rot, hub.vel, hub.rot_rate, np.asarray(hub.acc) + acc6[:3],
+                      np.asarray(hub.rot_acc) + acc6[3:])
+        return model.environment(np.asarray(st["t"]), h, st["lambda0"])
+
+    env0 = env_for(np.zeros(6))
+    R0 = np.real(blade.residual(q, qd, qdd, env0)[0])             # (nb, n)
+    L0 = _loads_per_blade(model, blade, q, qd, qdd, env0)          # (nb, 6)
+    Ra = np.zeros((nb, n, 6))
+    Pa = np.zeros((nb, 6, 6))
+    for j, e in enumerate(np.eye(6)):
+        env = env_for(e)
+        Ra[:, :, j] = np.real(blade.residual(q, qd, qdd, env)[0]) - R0
+        Pa[:, :, j] = _loads_per_blade(model, blade, q, qd, qdd, env) - L0
+    out = -np.sum(Pa, 0)
+    if n:
+        Cm = np.zeros((nb, n, n))
+        La = np.zeros((nb, 6, n))
+        for j in range(n):          # blade k's residual and loads depend on its own DOFs only
+            d = qdd.copy()
+            d[:, j] += 1.0
+            Cm[:, :, j] = np.real(blade.residual(q, qd, d, env0)[0]) - R0
+            La[:, :, j] = _loads_per_blade(model, blade, q, qd, d, env0) - L0
+        kk = np.where(~np.asarray(getattr(blade, "mask", None) if getattr(blade, "mask", None) is not None
+                                  else np.zeros(n, bool), bool))[0]
+        for k in range(nb):
+            sub = np.ix_(kk, kk)
+            out = out + La[k][:, kk] @ np.linalg.solve(Cm[k][sub], Ra[k][kk])
+    return 0.5 * (out + out.T)
