@@ -20,7 +20,11 @@ from helicosim_fmi import contract, fourier
 
 from .fmu import Fmu
 
-CHOICES = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step")
+CHOICES = ("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step",
+           "fuselage-current")
+# the placement whose inertia follows the blade state (rotor hub.inertia_model = "current"),
+# exchanged every transient step (fuselage junction.mass_input.*, junction.mass_from_input)
+CURRENT = "fuselage-current"
 
 
 def _fuselage_variables(fuselage_path) -> set[str]:
@@ -45,6 +49,12 @@ def choose(requested: str, rotor: Fmu, fuselage_path) -> tuple[bool, str]:
     if missing:
         return False, (f"fell back to 'rotor': the fuselage FMU lacks {missing[0]} "
                        f"({len(missing)} junction-mass parameters missing)")
+    if requested == CURRENT:
+        missing = [n for n in contract.junction_mass_input_names() + [contract.FUSELAGE_MASS_FROM_INPUT]
+                   if n not in have]
+        if missing:
+            return False, (f"fell back to 'rotor': the fuselage FMU lacks {missing[0]} "
+                           f"({len(missing)} junction-mass inputs missing)")
     return True, f"{requested}: the rotor's inertia is a lumped mass at the junction"
 
 

@@ -73,11 +73,14 @@ MASTER_KEYS: tuple[Key, ...] = (
         "where the rotor's inertia about the hub centre sits: `rotor`: in the rotor's hub loads; "
         "`fuselage`: the rigid-body inertia M_rr, `fuselage-blade-passage`: the blades' dynamic "
         "inertia at N_b/rev, `fuselage-instantaneous`: their infinite-frequency inertia, "
-        "`fuselage-step`: their inertia within one transient step (the stable explicit transient), each as a "
+        "`fuselage-step`: their inertia within one transient step (the stable explicit transient), "
+        "`fuselage-current`: the instantaneous inertia at the current blade state, exchanged every "
+        "transient step (forward flight; periodic mode: as `fuselage-instantaneous`), each as a "
         "lumped mass at the fuselage's junction and removed from the exchanged hub loads (the "
         "same coupled equations, split differently; docs/interface-inertia.md); falls back to "
         "`rotor` when an FMU lacks the variables",
-        choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step")),
+        choices=("rotor", "fuselage", "fuselage-blade-passage", "fuselage-instantaneous", "fuselage-step",
+                 "fuselage-current")),
     Key("coupling.interface_damping", "boolean", "", False,
         "with an interface-inertia split: also move the rotor's instantaneous hub damping (its root "
         "dampers against the hub, rotor.damping.*) to the fuselage's junction as a lumped damper and "

@@ -65,7 +65,7 @@ class _State:
 def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-seidel",
           iterations: int = 1, inertia: np.ndarray | None = None, t0: float = 0.0,
           events=None, limit: float = 1e12, on_step=None, should_stop=None,
-          damping: np.ndarray | None = None) -> TransientResult:
+          damping: np.ndarray | None = None, mass_exchange: bool = False) -> TransientResult:
     """March `steps` fixed steps of size h; both FMUs initialized in mode "transient".
 
     inertia: the M_rr moved to the fuselage (None: no split), used to report the physical
@@ -73,7 +73,11 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     before the first step at or after `time` (e.g. a control step). A run whose hub loads
     or junction motion exceed `limit` (or are not finite) stops as diverged.
     on_step(k, t, hub (6,), junction (3, 6), azimuth) after every step; should_stop() true
-    stops the march (result.extra["interrupted"])."""
+    stops the march (result.extra["interrupted"]). mass_exchange: the rotor's inertia follows
+    its blade state (hub.inertia_model = "current"): its rotor.inertia.* go to the fuselage's
+    junction.mass_input.* at every step like the hub loads (Jacobi: those of t_k;
+    Gauss-Seidel: the rotor's new ones), and the physical hub loads subtract the rotor's
+    current matrix instead of `inertia` (result.extra["inertia"]: (steps + 1, 6, 6))."""
     if order not in ORDERS:
         raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
     jnames = [f"junction.{k}.{c}" for k in contract.JUNCTION_KINDS for c in contract.JUNCTION]
@@ -81,6 +85,12 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     r_in, r_out = rotor.real_group(jnames), rotor.real_group(hnames)
     f_in, f_out = fuselage.real_group(hnames), fuselage.real_group(jnames)
     has_az = rotor.has("rotor.azimuth")
+    if mass_exchange:
+        rm_out = rotor.real_group(contract.rotor_inertia_names())
+        fm_in = fuselage.real_group(contract.junction_mass_input_names())
+        mass = np.asarray(rm_out.get(), dtype=float)     # the rotor's inertia at t_k
+        mass_hist = np.full((steps + 1, 6, 6), np.nan)
+        mass_hist[0] = contract.inertia_matrix(mass)
     states = (_State(rotor), _State(fuselage)) if iterations > 1 else None
     pending = sorted(events or [], key=lambda e: e[0])
 
@@ -92,8 +102,13 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
     f = np.asarray(r_out.get(), dtype=float)     # after initialization), exchanged hub loads at t_k
     junc[0] = 0.0
     result = TransientResult(ts, hub, junc, az, 0)
+    if mass_exchange:
+        result.extra["inertia"] = mass_hist
 
     def physical(f_exch, jm):
+        if mass_exchange:
+            return (f_exch - contract.inertia_matrix(mass) @ jm[12:18]
+                    - (damping @ jm[6:12] if damping is not None else 0.0))
         return (f_exch - (inertia @ jm[12:18] if inertia is not None else 0.0)
                 - (damping @ jm[6:12] if damping is not None else 0.0))
 
@@ -108,6 +123,7 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
             for s in states:
                 s.save()
         j_it, f_it = j, f
+        m_it = mass if mass_exchange else None
         try:
             for it in range(iterations):
                 if it:
@@ -116,17 +132,25 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
                 if order == "jacobi":
                     r_in.set(j_it if it else j)
                     f_in.set(f_it if it else f)
+                    if mass_exchange:
+                        fm_in.set(m_it)
                     rotor.do_step(t, h)
                     fuselage.do_step(t, h)
                     f_new, j_new = r_out.get(), f_out.get()
+                    m_new = rm_out.get() if mass_exchange else None
                 else:
                     r_in.set(j_it if it else j)
                     rotor.do_step(t, h)
                     f_new = r_out.get()
                     f_in.set(f_new)
+                    if mass_exchange:
+                        m_new = rm_out.get()
+                        fm_in.set(m_new)
+                    else:
+                        m_new = None
                     fuselage.do_step(t, h)
                     j_new = f_out.get()
-                j_it, f_it = j_new, f_new
+                j_it, f_it, m_it = j_new, f_new, m_new
         except FmuError as exc:
             # the rotor's implicit step fails on a growing motion (its Newton iteration stops
             # converging, or its response turns non-finite): the march diverged (exit 3)
@@ -136,6 +160,9 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
             result.message = f"diverged at step {k + 1} (t = {ts[k + 1]:.6g} s): {exc}"
             break
         j, f = j_it, f_it
+        if mass_exchange:
+            mass = np.asarray(m_it, dtype=float)
+            mass_hist[k + 1] = contract.inertia_matrix(mass)
         hub[k + 1] = physical(f, j)
         junc[k + 1] = j.reshape(3, 6)
         if has_az:
@@ -229,6 +256,9 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     rotor.initialize(0.0)
     inertia = interface_inertia.rotor_inertia(rotor) if split else None
     damping = interface_inertia.rotor_damping(rotor) if damped else None
+    # "fuselage-current": the rotor's inertia follows its blades, exchanged every step
+    # (the fuselage's junction.mass.* = the start state's, factorized; its inputs the current)
+    current = split and scenario["coupling.interface_inertia"] == interface_inertia.CURRENT
     log.metadata("helicosim.interface_damping", {"moved": str(damped), "note": damping_note,
                                                  "C_inf": json.dumps(damping.tolist() if damped else None)})
     log.metadata("helicosim.interface_inertia", {
@@ -239,6 +269,7 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     fus.set_parameters({"mode": "transient", "omega": omega, "harmonics": n,
                         **(interface_inertia.fuselage_parameters(inertia) if split else {}),
                         **(interface_inertia.fuselage_damping_parameters(damping) if damped else {}),
+                        **({contract.FUSELAGE_MASS_FROM_INPUT: True} if current else {}),
                         **fuselage_transient_parameters(scenario, fus)})
     fus.initialize(0.0)
     log.metadata("helicosim.transient", {"steps_per_rev": str(spr), "revolutions": str(revs),
@@ -258,7 +289,8 @@ def run_scenario(scenario, rotor_path, fuselage_path, log, fmus, emit, should_st
     events = control_events(scenario["transient.events"], rotor, h,
                             on_set=lambda t, key, value: log.transient_event(t, key, value))
     res = march(rotor, fus, h, steps, order=order, iterations=iterations, inertia=inertia,
-                events=events, on_step=on_step, should_stop=should_stop, damping=damping)
+                events=events, on_step=on_step, should_stop=should_stop, damping=damping,
+                mass_exchange=current)
     wall = time.perf_counter() - t0
     interrupted = bool(res.extra.get("interrupted"))
     done = res.completed == steps and not res.diverged
