@@ -18,7 +18,8 @@ Usage:
         [--stop T] [--step H] [--csv OUT.csv] [--record rotor.hub.Fz ...]
 
 It prints the last rotor revolution's mean and 3/rev amplitude of the physical hub force Fz
-(hub.Fz - (M_rr junction.acc + C_inf junction.vel)_z, M_rr and, for elastic blades, C_inf from
+(hub.Fz - (M_rr junction.acc + C_inf junction.vel)_z, M_rr (forward flight, "fuselage-current": M(t), the
+rotor.inertia.* of each step) and, for elastic blades, C_inf from
 resources/helicosim-export.json) and, with
 --csv, writes every recorded variable (default: every connected output) at every step.
 Needs only fmpy and numpy (and the FMUs' Python: numpy, scipy).
@@ -162,12 +163,25 @@ def run(ssp, order: str = "jacobi", stop: float | None = None, step: float | Non
         shutil.rmtree(work, ignore_errors=True)
 
 
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+INERTIA_PAIRS = tuple((a, b) for i, a in enumerate(AXES) for b in AXES[i:])
+
+
 def last_revolution_fz(result: dict, info: dict) -> tuple[float, float]:
     """Mean and 3/rev amplitude of the physical hub Fz over the last rotor revolution."""
     M = np.array(info["M_rr"])
     hub = np.stack([result[f"rotor.hub.{L}"] for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")], axis=1)
     acc = np.stack([result[f"fuselage.junction.acc.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")], axis=1)
     phys = hub - acc @ M.T
+    names = [f"rotor.rotor.inertia.{x}_{y}" for x, y in INERTIA_PAIRS]
+    if info.get("interface_inertia") == "fuselage-current" and all(n in result for n in names):
+        # forward flight: the rotor's inertia of each step (its rotor.inertia.* outputs)
+        for k in range(len(hub)):
+            Mk = np.zeros((6, 6))
+            for (x, y), n in zip(INERTIA_PAIRS, names):
+                i, j = AXES.index(x), AXES.index(y)
+                Mk[i, j] = Mk[j, i] = result[n][k]
+            phys[k] = hub[k] - Mk @ acc[k]
     if info.get("C_inf") is not None:      # elastic blades: the rotor's hub damping on the fuselage too
         vel = np.stack([result[f"fuselage.junction.vel.{c}"] for c in ("x", "y", "z", "rx", "ry", "rz")], axis=1)
         phys = phys - vel @ np.array(info["C_inf"]).T

@@ -32,6 +32,15 @@ rotor.damping.*: also with coupling.interface_damping = true on rigid blades) an
 rotor's numerical damping solver.rho_inf = 0.3 (if the scenario's is larger). The physical
 hub loads are then hub.<L> - (M_rr a_junction + C_inf v_junction)_L.
 
+Rigid blades in forward flight (flight.speed > 0) get the "fuselage-current" placement
+(docs/interface-inertia.md, forward flight): the rotor's hub.inertia_model = "current" (its
+inertia at the current blade state, every step), 21 more connections rotor.inertia.<a>_<b> ->
+the fuselage's junction.mass_input.<a>_<b>, the fuselage's junction.mass_from_input = true
+(its junction.mass.* the start state's inertia, as a factorized base) and the fuselage's
+transient.rho_inf = 0 (the Jacobi march of libcosim and ecos is bounded at 16 steps/rev only
+with it), each printed as a note. The physical hub loads are then
+hub.<L> - (M(t) junction.acc)_L with M(t) the rotor's rotor.inertia.* of the same step.
+
 The SSP cannot choose the coupling order: libcosim's and ecos's fixed-step masters are
 Jacobi (every FMU steps with the others' outputs of the last communication point);
 examples/fmpy_cosim.py runs the same file in either order.
@@ -56,6 +65,10 @@ STABLE_PLACEMENT = "fuselage-instantaneous"
 ELASTIC_PLACEMENT = "fuselage-step"
 ELASTIC_INERTIA_REVOLUTIONS = 1.0 / 256.0
 ELASTIC_ROTOR_RHO_INF = 0.3
+# rigid blades in forward flight (docs/interface-inertia.md, forward flight): the inertia at
+# the current blade state exchanged every step, the fuselage's strongest numerical damping
+FORWARD_PLACEMENT = "fuselage-current"
+FORWARD_FUSELAGE_RHO_INF = 0.0
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
@@ -71,15 +84,29 @@ def junction_names() -> list[str]:
     return [f"junction.{k}.{c}" for k in contract.JUNCTION_KINDS for c in contract.JUNCTION]
 
 
-def connections() -> list[tuple[str, str, str, str]]:
+def connections(mass_exchange: bool = False) -> list[tuple[str, str, str, str]]:
     """(start element, start connector, end element, end connector) of the transient
-    junction contract."""
+    junction contract; mass_exchange: also rotor.inertia.* -> junction.mass_input.* (the
+    "fuselage-current" placement)."""
     return ([("rotor", n, "fuselage", n) for n in hub_names()]
-            + [("fuselage", n, "rotor", n) for n in junction_names()])
+            + [("fuselage", n, "rotor", n) for n in junction_names()]
+            + ([("rotor", a, "fuselage", b) for a, b in zip(contract.rotor_inertia_names(),
+                                                             contract.junction_mass_input_names())]
+               if mass_exchange else []))
 
 
 def _elastic(scenario) -> bool:
     return scenario["rotor.blade.model"] != "rigid"
+
+
+def _forward(scenario) -> bool:
+    """Rigid blades in forward flight: the "fuselage-current" system (module docstring)."""
+    return not _elastic(scenario) and scenario["flight.speed"] > 0.0
+
+
+def mass_exchange(scenario) -> bool:
+    """Whether the system exchanges the rotor's current inertia every step."""
+    return placement(scenario) == FORWARD_PLACEMENT
 
 
 def placement(scenario) -> str:
@@ -87,7 +114,9 @@ def placement(scenario) -> str:
     p = scenario["coupling.interface_inertia"]
     if p.startswith("fuselage"):
         return p
-    return ELASTIC_PLACEMENT if _elastic(scenario) else STABLE_PLACEMENT
+    if _elastic(scenario):
+        return ELASTIC_PLACEMENT
+    return FORWARD_PLACEMENT if _forward(scenario) else STABLE_PLACEMENT
 
 
 def damping_moved(scenario) -> bool:
@@ -102,6 +131,11 @@ def inertia_step(scenario) -> float:
     if _elastic(scenario) and fraction == 1.0:
         return ELASTIC_INERTIA_REVOLUTIONS * 2.0 * np.pi / scenario["rotor.omega"]
     return h * fraction
+
+
+def fuselage_rho_inf(scenario) -> float:
+    rho = scenario["transient.rho_inf"]
+    return min(rho, FORWARD_FUSELAGE_RHO_INF) if mass_exchange(scenario) else rho
 
 
 def rotor_rho_inf(scenario) -> float:
@@ -129,7 +163,13 @@ def notes(scenario) -> list[str]:
     if not scenario["coupling.interface_inertia"].startswith("fuselage"):
         out.append(f"coupling.interface_inertia = {scenario['coupling.interface_inertia']!r} diverges in a "
                    f"master that does not iterate: the system moves the rotor's inertia to the fuselage "
-                   f"({STABLE_PLACEMENT})")
+                   f"({placement(scenario)})")
+    if mass_exchange(scenario):
+        out.append(f"forward flight: the rotor's inertia at its current blade state is exchanged every step "
+                   f"(rotor.inertia.* -> junction.mass_input.*, {contract.FUSELAGE_MASS_FROM_INPUT} = true) "
+                   f"and the fuselage's transient.rho_inf = {fuselage_rho_inf(scenario):g}; bounded at 16 "
+                   f"steps/rev in Jacobi (the scenario asks {scenario['transient.steps_per_rev']}; "
+                   f"docs/interface-inertia.md)")
     if _elastic(scenario):
         out.append(f"elastic blades: the system uses the damping split (docs/interface-inertia.md): "
                    f"placement {placement(scenario)}, hub.inertia_step = {inertia_step(scenario):.6g} s, "
@@ -195,9 +235,13 @@ def system_parameters(scenario, rotor_path, fuselage_path=None) -> dict:
     fuselage = {"mode": "transient", "omega": omega, "harmonics": scenario["solver.harmonics"],
                 **interface_inertia.fuselage_parameters(inertia),
                 **(interface_inertia.fuselage_damping_parameters(damping) if damped else {})}
+    if mass_exchange(scenario):
+        fuselage[contract.FUSELAGE_MASS_FROM_INPUT] = True
     if fuselage_path is not None:
         have = {v.name for v in read_model_description(str(fuselage_path), validate=False).modelVariables}
         fuselage.update({k: v for k, v in fuselage_transient_parameters(scenario).items() if k in have})
+        if mass_exchange(scenario) and contract.FUSELAGE_TRANSIENT_RHO_INF in have:
+            fuselage[contract.FUSELAGE_TRANSIENT_RHO_INF] = fuselage_rho_inf(scenario)
     step = 2.0 * np.pi / omega / spr
     return {"rotor": rotor, "fuselage": fuselage, "step": step, "stop": revs * spr * step,
             "steps": revs * spr, "inertia": inertia, "damping": damping, "placement": where}
@@ -214,6 +258,11 @@ def _check_fuselage(scenario, fuselage_path) -> None:
         problems.append(f"lacks the junction-mass parameters ({missing[0]}, ...) the transient "
                         "system needs (docs/interface-inertia.md)")
     missing = [n for n in contract.junction_damping_names() if n not in names]
+    missing_in = [n for n in contract.junction_mass_input_names() + [contract.FUSELAGE_MASS_FROM_INPUT]
+                  if n not in names]
+    if mass_exchange(scenario) and missing_in:
+        problems.append(f"lacks the junction-mass inputs ({missing_in[0]}, ...) the forward-flight transient "
+                        "system needs (docs/interface-inertia.md)")
     if damping_moved(scenario) and missing:
         problems.append(f"lacks the junction-damping parameters ({missing[0]}, ...) the transient "
                         "system of elastic blades needs (docs/interface-inertia.md)")
@@ -235,6 +284,10 @@ def ssd_xml(settings: dict, description: str = "") -> bytes:
     elements = SubElement(system, q("ssd:Elements"))
     kinds = {"rotor": ({n: "input" for n in junction_names()} | {n: "output" for n in hub_names()}),
              "fuselage": ({n: "input" for n in hub_names()} | {n: "output" for n in junction_names()})}
+    exchange = settings.get("placement") == FORWARD_PLACEMENT
+    if exchange:
+        kinds["rotor"].update({n: "output" for n in contract.rotor_inertia_names()})
+        kinds["fuselage"].update({n: "input" for n in contract.junction_mass_input_names()})
     for comp in ("rotor", "fuselage"):
         el = SubElement(elements, q("ssd:Component"), {
             "name": comp, "source": f"resources/{comp}.fmu", "type": "application/x-fmu-sharedlibrary"})
@@ -250,7 +303,7 @@ def ssd_xml(settings: dict, description: str = "") -> bytes:
             p = SubElement(params, q("ssv:Parameter"), {"name": name})
             SubElement(p, q(_SSV_TYPE[typ]), {"value": text})
     conns = SubElement(system, q("ssd:Connections"))
-    for a, ac, b, bc in connections():
+    for a, ac, b, bc in connections(exchange):
         SubElement(conns, q("ssd:Connection"), {"startElement": a, "startConnector": ac,
                                                 "endElement": b, "endConnector": bc})
     ex = SubElement(root, q("ssd:DefaultExperiment"), {"startTime": "0.0", "stopTime": repr(settings["stop"])})
@@ -290,10 +343,13 @@ def export(scenario, outdir, overrides=(), fmu_dir=None, rotor_fmu=None) -> Path
             "revolutions": scenario["transient.revolutions"], "omega": scenario["rotor.omega"],
             "harmonics": scenario["solver.harmonics"], "M_rr": settings["inertia"].tolist(),
             "C_inf": None if settings["damping"] is None else settings["damping"].tolist(),
-            "hub_loads": ("exchanged hub.<L> exclude -M_rr a_junction: physical = hub - M_rr junction.acc"
-                          + (" - C_inf junction.vel" if settings["damping"] is not None else "")),
+            "hub_loads": (("exchanged hub.<L> exclude -M(t) a_junction: physical = hub - M(t) junction.acc, "
+                           "M(t) the rotor's rotor.inertia.* of the same step (M_rr: the start state's)")
+                          if mass_exchange(scenario) else
+                          "exchanged hub.<L> exclude -M_rr a_junction: physical = hub - M_rr junction.acc")
+                          + (" - C_inf junction.vel" if settings["damping"] is not None else ""),
             "notes": notes(scenario),
-            "connections": [list(c) for c in connections()]}
+            "connections": [list(c) for c in connections(mass_exchange(scenario))]}
     try:
         outdir.mkdir(parents=True, exist_ok=True)
         target = outdir / SSP_NAME
