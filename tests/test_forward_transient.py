@@ -158,3 +158,42 @@ def test_forward_march_diverged_with_the_constant_inertia_and_is_bounded_with_th
     assert np.max(inplane[-spr:]) < np.max(inplane[spr:2 * spr])
     Ms = res.extra["inertia"]
     assert np.all(np.isfinite(Ms)) and np.ptp(Ms[:, 3, 5]) > 20.0   # the roll-yaw product moved
+
+
+def _forward_run(tmp_path, fmu_dir, rotor_fmu, spr, revs, rho):
+    sets = RIGID_TOML + ['coupling.mode="transient"', 'coupling.interface_inertia="fuselage-current"',
+                         f"transient.rho_inf={rho}", f"transient.revolutions={revs}",
+                         f"transient.steps_per_rev={spr}", 'transient.order="gauss-seidel"',
+                         "transient.compare_periodic=true"]
+    return helicosim.run(SCENARIO, overrides=sets, mcap=tmp_path / f"fwd{spr}.mcap", fmu_dir=fmu_dir,
+                         rotor_fmu=rotor_fmu)
+
+
+@pytest.mark.slow
+def test_forward_march_settles_near_the_periodic_answer(tmp_path, fmu_dir, rotor_fmu):
+    """Gauss-Seidel, 40 revolutions, at 16 steps/rev (fuselage rho_inf 0.3) and 32 (rho_inf 0,
+    the stable window of docs/interface-inertia.md), against the periodic partition iteration
+    of the same scenario (harmonic balance, no time march). Tolerances, each from the
+    measurement at 32 steps/rev and why it is that loose: the explicit coupling and the
+    rotor's zero-order hold of the junction motion are O(h) where the junction moves, and the
+    junction moves a lot here (15 mm and 0.02 rad at 3/rev on the shaft, near-resonant
+    in-plane hub response): a hold of h/2 is a phase error of 3 Omega h / 2 = 0.29 rad at the
+    3/rev at 32 steps/rev. Measured (max coefficient difference over the force or moment
+    scale, summary transient.periodic.hub_loads_difference): Fz 0.030, Mx 0.16, My 0.091,
+    Mz 0.084, Fx 0.34, Fy 0.40; mean Fz 0.6 %. Asserted: mean Fz to 1.5 %, Fz to 0.06, the
+    moments to 0.3, the in-plane forces to 0.6, and that halving the step shrinks the in-plane
+    difference (16 steps/rev: Fx 0.52, Fy 0.57), the O(h) convergence. The 3-pass
+    (near-implicit) marches give the same differences at the same step (16: 0.53, 32: 0.24),
+    so they are the time discretization's, not the coupling's."""
+    coarse = _forward_run(tmp_path, fmu_dir, rotor_fmu, 16, 40, 0.3)
+    fine = _forward_run(tmp_path, fmu_dir, rotor_fmu, 32, 40, 0.0)
+    for r in (coarse, fine):
+        assert r.converged, r.message            # completed, not diverged
+    d16 = coarse.summary["transient"]["periodic"]["hub_loads_difference"]
+    per = fine.summary["transient"]["periodic"]
+    d32 = per["hub_loads_difference"]
+    assert fine.hub_loads[2, 0] == pytest.approx(per["Fz_mean"], rel=0.015)
+    assert d32["Fz"] <= 0.06
+    assert max(d32["Mx"], d32["My"], d32["Mz"]) <= 0.3
+    assert max(d32["Fx"], d32["Fy"]) <= 0.6
+    assert d32["Fx"] < d16["Fx"] and d32["Fy"] < d16["Fy"]

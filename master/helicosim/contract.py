@@ -106,6 +106,12 @@ def fuselage_table_markdown() -> str:
          "lumped 6x6 junction damper to ground (the rotor's instantaneous hub damping moved to the "
          "structure side, coupling.interface_damping); without them the master keeps the damping in "
          "the rotor's hub loads [N s/m, N s, N m s/rad]"),
+        (f"optional: `junction.mass_input.<a>_<b>`, the same {len(c.INERTIA_PAIRS)} pairs; "
+         f"`{c.FUSELAGE_MASS_FROM_INPUT}`", "Real; Boolean", "input; parameter", f"{sig}; {par}",
+         "the junction mass of the current transient step, used instead of `junction.mass.*` when "
+         f"`{c.FUSELAGE_MASS_FROM_INPUT}` is true (the rotor's `rotor.inertia.*` of hub.inertia_model = "
+         "'current': forward flight, [interface-inertia.md](interface-inertia.md#forward-flight-the-inertia-at-the-current-blade-state)) "
+         "[kg, kg m, kg m^2]"),
     ]
     lines = ["| variables | type | causality | variability | meaning [unit] |", "|---|---|---|---|---|"]
     lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in rows]
