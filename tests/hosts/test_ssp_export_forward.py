@@ -1,7 +1,7 @@
 """`cosim export` of a FORWARD-flight scenario (docs/interface-inertia.md, forward flight):
 the exported system exchanges the rotor's current inertia every step (rotor.inertia.* ->
 junction.mass_input.*, 21 more connections, junction.mass_from_input = true on the
-fuselage), and libcosim (libcosimpy) and fmpy (examples/fmpy_cosim.py) run it without a
+fuselage), and libcosim (libcosimpy), ecos (ecospy) and fmpy (examples/fmpy_cosim.py) run it without a
 master that knows about it.
 
 Case: scenarios/forward-shaft-only.toml with the rigid blade, Jacobi (libcosim's master) at
@@ -11,7 +11,8 @@ transient.rho_inf = 0, which the export sets). Checks and tolerances:
   coupling.mode = "transient", coupling.interface_inertia = "fuselage-current"): 1e-5
   of the largest load for libcosim (its step is rounded to the nanosecond, 5e-7 relative,
   and the lightly damped in-plane response carries that from 4e-9 at the first step to
-  3e-6 at the 80th, measured), 1e-9 for the fmpy script (the same exchange: round-off only);
+  3e-6 at the 80th, measured), 1e-9 for ecos and the fmpy script (the same exchange in
+  double precision: round-off only);
 - against the PERIODIC `cosim run` (harmonic balance, no time march): the last revolution's
   mean Fz to 3 % (measured 1.2 % after 5 revolutions, 1.6 % after 40: the explicit coupling
   and the zero-order hold of the junction motion are O(h), and 16 steps/rev is coarse for
@@ -120,3 +121,24 @@ def test_fmpy_script_runs_the_forward_system(forward, tmp_path):
     assert np.max(np.abs(_physical(hub, acc, M) - ref)) <= 1e-9 * np.max(np.abs(ref))
     mean = float(proc.stdout.split("mean Fz ")[1].split(" N")[0])
     assert mean == pytest.approx(float(ref[-SPR:, 2].mean()), rel=1e-5)
+
+
+def test_ecospy_runs_the_forward_system(forward):
+    try:
+        from ecospy.EcosSimulation import EcosSimulation
+    except Exception as exc:   # ecospy needs Debian's libtbb12
+        pytest.skip(f"ecospy does not load here: {type(exc).__name__}: {exc}")
+    info = forward["info"]
+    sim = EcosSimulation(step_size=info["step"], ssp_path=str(forward["ssp"]))
+    sim.init(parameter_set="initial")
+    hub, acc, M = [], [], []
+    for _ in range(info["steps"]):
+        sim.step(1)
+        hub.append([sim.get_real(f"rotor::hub.{L}") for L in contract.HUB_LOADS])
+        acc.append([sim.get_real(f"fuselage::junction.acc.{c}") for c in contract.JUNCTION])
+        M.append([sim.get_real(f"rotor::{n}") for n in contract.rotor_inertia_names()])
+    sim.terminate()
+    sim.free()
+    ref = forward["march"]
+    # ecos keeps the step in double precision like helicosim: round-off only
+    assert np.max(np.abs(_physical(hub, acc, M) - ref)) <= 1e-9 * np.max(np.abs(ref))
