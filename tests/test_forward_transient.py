@@ -180,10 +180,10 @@ def test_forward_march_settles_near_the_periodic_answer(tmp_path, fmu_dir, rotor
     in-plane hub response): a hold of h/2 is a phase error of 3 Omega h / 2 = 0.29 rad at the
     3/rev at 32 steps/rev. Measured (max coefficient difference over the force or moment
     scale, summary transient.periodic.hub_loads_difference): Fz 0.030, Mx 0.16, My 0.091,
-    Mz 0.084, Fx 0.34, Fy 0.40; mean Fz 0.6 %. Asserted: mean Fz to 1.5 %, Fz to 0.06, the
+    Mz 0.084, Fx 0.34, Fy 0.40; mean Fz 0.33 %. Asserted: mean Fz to 1.5 %, Fz to 0.06, the
     moments to 0.3, the in-plane forces to 0.6, and that halving the step shrinks the in-plane
-    difference (16 steps/rev: Fx 0.52, Fy 0.57), the O(h) convergence. The 3-pass
-    (near-implicit) marches give the same differences at the same step (16: 0.53, 32: 0.24),
+    difference (16 steps/rev: Fx 0.52, Fy 0.58), the O(h) convergence. The 3-pass
+    (near-implicit) marches give the same differences at the same step (16: 0.53, 32: 0.20),
     so they are the time discretization's, not the coupling's."""
     coarse = _forward_run(tmp_path, fmu_dir, rotor_fmu, 16, 40, 0.3)
     fine = _forward_run(tmp_path, fmu_dir, rotor_fmu, 32, 40, 0.0)

@@ -14,7 +14,7 @@ transient.rho_inf = 0, which the export sets). Checks and tolerances:
   3e-6 at the 80th, measured), 1e-9 for ecos and the fmpy script (the same exchange in
   double precision: round-off only);
 - against the PERIODIC `cosim run` (harmonic balance, no time march): the last revolution's
-  mean Fz to 3 % (measured 1.2 % after 5 revolutions, 1.6 % after 40: the explicit coupling
+  mean Fz to 3 % (measured 1.9 % after 5 revolutions, 1.3 % after 40: the explicit coupling
   and the zero-order hold of the junction motion are O(h), and 16 steps/rev is coarse for
   the near-resonant in-plane response; the in-plane 3/rev loads are not asserted, they are
   off by up to 95 % at this step, docs/interface-inertia.md).
