@@ -336,9 +336,9 @@ def current_inertia(model, hub: HubMotion) -> np.ndarray:
             d[:, j] += 1.0
             Cm[:, :, j] = np.real(blade.residual(q, qd, d, env0)[0]) - R0
             La[:, :, j] = _loads_per_blade(model, blade, q, qd, d, env0) - L0
-        kk = np.where(~np.asarray(getattr(blade, "mask", None) if getattr(blade, "mask", None) is not None
-                                  else np.zeros(n, bool), bool))[0]
+        mask = getattr(blade, "mask", None)
+        kk = np.arange(n) if mask is None else np.where(~np.asarray(mask, bool))[0]
+        sub = np.ix_(kk, kk)
         for k in range(nb):
-            sub = np.ix_(kk, kk)
             out = out + La[k][:, kk] @ np.linalg.solve(Cm[k][sub], Ra[k][kk])
     return 0.5 * (out + out.T)
