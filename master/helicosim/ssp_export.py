@@ -214,9 +214,8 @@ def system_parameters(scenario, rotor_path, fuselage_path=None) -> dict:
     M_rr and the inertia placement. The fuselage gets the scenario's transient options
     (transient.rho_inf: the numerical damping the stability limit needs,
     docs/interface-inertia.md) where its FMU has them."""
-    from fmpy import read_model_description
-
     from . import interface_inertia
+    from .fmu import read_description
     from .scenario import rotor_parameters
     from .transient_coupling import fuselage_transient_parameters
     where = placement(scenario)
@@ -238,7 +237,7 @@ def system_parameters(scenario, rotor_path, fuselage_path=None) -> dict:
     if mass_exchange(scenario):
         fuselage[contract.FUSELAGE_MASS_FROM_INPUT] = True
     if fuselage_path is not None:
-        have = {v.name for v in read_model_description(str(fuselage_path), validate=False).modelVariables}
+        have = {v.name for v in read_description(fuselage_path).modelVariables}
         fuselage.update({k: v for k, v in fuselage_transient_parameters(scenario).items() if k in have})
         if mass_exchange(scenario) and contract.FUSELAGE_TRANSIENT_RHO_INF in have:
             fuselage[contract.FUSELAGE_TRANSIENT_RHO_INF] = fuselage_rho_inf(scenario)
@@ -248,11 +247,10 @@ def system_parameters(scenario, rotor_path, fuselage_path=None) -> dict:
 
 
 def _check_fuselage(scenario, fuselage_path) -> None:
-    from fmpy import read_model_description
-
     from .contract import check_fuselage_fmu
+    from .fmu import read_description
     problems = check_fuselage_fmu(fuselage_path)
-    names = {v.name for v in read_model_description(str(fuselage_path), validate=False).modelVariables}
+    names = {v.name for v in read_description(fuselage_path).modelVariables}
     missing = [n for n in contract.junction_mass_names() if n not in names]
     if missing:
         problems.append(f"lacks the junction-mass parameters ({missing[0]}, ...) the transient "
