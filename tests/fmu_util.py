@@ -33,3 +33,26 @@ def get_reals(fmu: Fmu, names) -> list[float]:
 def set_reals(fmu: Fmu, values: dict) -> None:
     """Set Real variables by name."""
     fmu.real_group(list(values)).set([float(v) for v in values.values()])
+
+
+def ecos_march(ssp, step: float, steps: int, names: list[list[str]]) -> list[list[list[float]]]:
+    """An exported SSP system marched `steps` steps of `step` in ecos (ecospy): for each list
+    of "component::variable" names in `names`, its values after every step. Skips the test
+    when ecospy does not load (it needs Debian's libtbb12)."""
+    import pytest
+    try:
+        from ecospy.EcosSimulation import EcosSimulation
+    except Exception as exc:
+        pytest.skip(f"ecospy does not load here: {type(exc).__name__}: {exc}")
+    sim = EcosSimulation(step_size=step, ssp_path=str(ssp))
+    sim.init(parameter_set="initial")
+    out: list[list[list[float]]] = [[] for _ in names]
+    try:
+        for _ in range(steps):
+            sim.step(1)
+            for rows, group in zip(out, names):
+                rows.append([sim.get_real(n) for n in group])
+    finally:
+        sim.terminate()
+        sim.free()
+    return out

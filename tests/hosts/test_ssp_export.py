@@ -36,6 +36,8 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
+from fmu_util import ecos_march
+
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "examples"))
 RIGID = ["rotor.blade.model=rigid", "rotor.root.locked=lag,pitch", "rotor.root.flap_stiffness=0"]
@@ -202,20 +204,10 @@ def test_fmpy_script_runs_the_exported_system(system, tmp_path):
 
 def test_ecospy_runs_the_exported_system(system):
     shaft = system
-    try:
-        from ecospy.EcosSimulation import EcosSimulation
-    except Exception as exc:   # ecospy needs Debian's libtbb12
-        pytest.skip(f"ecospy does not load here: {type(exc).__name__}: {exc}")
     info = shaft["info"]
-    sim = EcosSimulation(step_size=info["step"], ssp_path=str(shaft["ssp"]))
-    sim.init(parameter_set="initial")
-    hub, acc = [], []
-    for _ in range(info["steps"]):
-        sim.step(1)
-        hub.append([sim.get_real(f"rotor::hub.{L}") for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")])
-        acc.append([sim.get_real(f"fuselage::junction.acc.{c}") for c in ("x", "y", "z", "rx", "ry", "rz")])
-    sim.terminate()
-    sim.free()
+    hub, acc = ecos_march(shaft["ssp"], info["step"], info["steps"], [
+        [f"rotor::hub.{L}" for L in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")],
+        [f"fuselage::junction.acc.{c}" for c in ("x", "y", "z", "rx", "ry", "rz")]])
     _assert_matches(_last_rev(_physical_fz(hub, acc, info), info["steps_per_rev"]), shaft)
 
 

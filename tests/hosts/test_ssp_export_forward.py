@@ -30,6 +30,7 @@ from xml.etree import ElementTree
 import numpy as np
 import pytest
 
+from fmu_util import ecos_march
 from helicosim_fmi import contract
 
 REPO = Path(__file__).resolve().parents[2]
@@ -124,21 +125,11 @@ def test_fmpy_script_runs_the_forward_system(forward, tmp_path):
 
 
 def test_ecospy_runs_the_forward_system(forward):
-    try:
-        from ecospy.EcosSimulation import EcosSimulation
-    except Exception as exc:   # ecospy needs Debian's libtbb12
-        pytest.skip(f"ecospy does not load here: {type(exc).__name__}: {exc}")
     info = forward["info"]
-    sim = EcosSimulation(step_size=info["step"], ssp_path=str(forward["ssp"]))
-    sim.init(parameter_set="initial")
-    hub, acc, M = [], [], []
-    for _ in range(info["steps"]):
-        sim.step(1)
-        hub.append([sim.get_real(f"rotor::hub.{L}") for L in contract.HUB_LOADS])
-        acc.append([sim.get_real(f"fuselage::junction.acc.{c}") for c in contract.JUNCTION])
-        M.append([sim.get_real(f"rotor::{n}") for n in contract.rotor_inertia_names()])
-    sim.terminate()
-    sim.free()
+    hub, acc, M = ecos_march(forward["ssp"], info["step"], info["steps"], [
+        [f"rotor::hub.{L}" for L in contract.HUB_LOADS],
+        [f"fuselage::junction.acc.{c}" for c in contract.JUNCTION],
+        [f"rotor::{n}" for n in contract.rotor_inertia_names()]])
     ref = forward["march"]
     # ecos keeps the step in double precision like helicosim: round-off only
     assert np.max(np.abs(_physical(hub, acc, M) - ref)) <= 1e-9 * np.max(np.abs(ref))
