@@ -255,12 +255,12 @@ def _check_fuselage(scenario, fuselage_path) -> None:
     if missing:
         problems.append(f"lacks the junction-mass parameters ({missing[0]}, ...) the transient "
                         "system needs (docs/interface-inertia.md)")
-    missing = [n for n in contract.junction_damping_names() if n not in names]
-    missing_in = [n for n in contract.junction_mass_input_names() + [contract.FUSELAGE_MASS_FROM_INPUT]
-                  if n not in names]
-    if mass_exchange(scenario) and missing_in:
-        problems.append(f"lacks the junction-mass inputs ({missing_in[0]}, ...) the forward-flight transient "
+    missing = [n for n in contract.junction_mass_input_names() + [contract.FUSELAGE_MASS_FROM_INPUT]
+               if n not in names]
+    if mass_exchange(scenario) and missing:
+        problems.append(f"lacks the junction-mass inputs ({missing[0]}, ...) the forward-flight transient "
                         "system needs (docs/interface-inertia.md)")
+    missing = [n for n in contract.junction_damping_names() if n not in names]
     if damping_moved(scenario) and missing:
         problems.append(f"lacks the junction-damping parameters ({missing[0]}, ...) the transient "
                         "system of elastic blades needs (docs/interface-inertia.md)")

@@ -106,10 +106,8 @@ def march(rotor: Fmu, fuselage: Fmu, h: float, steps: int, order: str = "gauss-s
         result.extra["inertia"] = mass_hist
 
     def physical(f_exch, jm):
-        if mass_exchange:
-            return (f_exch - contract.inertia_matrix(mass) @ jm[12:18]
-                    - (damping @ jm[6:12] if damping is not None else 0.0))
-        return (f_exch - (inertia @ jm[12:18] if inertia is not None else 0.0)
+        m = contract.inertia_matrix(mass) if mass_exchange else inertia    # the matrix removed
+        return (f_exch - (m @ jm[12:18] if m is not None else 0.0)
                 - (damping @ jm[6:12] if damping is not None else 0.0))
 
     for k in range(steps):
