@@ -388,6 +388,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
 
     t0 = time.perf_counter()
     c0 = time.process_time()
+    started = time.time()
     point_dir = Path(task["dir"])
     point_dir.mkdir(parents=True, exist_ok=True)
     scenario: Scenario = task["scenario"]
@@ -435,6 +436,7 @@ def run_point(task: dict, rotor_ref, fuselage_ref=None, junction0=None) -> dict:
         if isinstance(exc, (KeyboardInterrupt, SystemExit)):
             row["status"] = "interrupted"
     row["wall_time"] = time.perf_counter() - t0
+    row["start_time"] = started      # UNIX time [s]: with wall_time, the sweep's timeline
     row["cpu_time"] = time.process_time() - c0    # the worker process's CPU time, all threads
     row = {k: _json_value(v) for k, v in row.items()}
     if row["status"] != "interrupted":
@@ -784,7 +786,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                         row = _base_row(spec, p, None)
                         row.update(status="failed", converged=False,
                                    message=f"worker failed: {exc.__class__.__name__}: {exc}"[:2000],
-                                   wall_time=None, cpu_time=None, worker=None)
+                                   wall_time=None, cpu_time=None, start_time=None, worker=None)
                         _write_json(points_dir / p.id / "junction.json", None)
                     if row.get("status") == "interrupted":
                         continue

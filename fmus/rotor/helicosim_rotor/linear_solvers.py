@@ -24,6 +24,8 @@ Newton iterations and periodic solves, and in the FMU state).
 """
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import scipy.linalg
 
@@ -38,6 +40,44 @@ BANDWIDTH = 3
 # with it; beyond, a fresh one (one LU) is cheaper than the extra iterations (measured on
 # coupled forward flight: 6 and 12 alike, 25 about 20 % slower)
 STALE_GMRES_LIMIT = 12
+
+
+def _hugepage_switch():
+    """numpy's switch of its transparent-huge-page hint (madvise(MADV_HUGEPAGE) on every
+    array of 4 MB or more; the NUMPY_MADVISE_HUGEPAGE environment variable), or None."""
+    for mod in ("numpy._core.multiarray", "numpy.core.multiarray"):     # numpy 2, numpy 1.26
+        try:
+            return getattr(__import__(mod, fromlist=["_set_madvise_hugepage"]), "_set_madvise_hugepage")
+        except (ImportError, AttributeError):
+            continue
+    return None
+
+
+_SET_MADVISE_HUGEPAGE = _hugepage_switch()
+
+
+@contextlib.contextmanager
+def small_pages():
+    """Within: numpy's new arrays without its huge-page hint; the hint's setting (the host
+    process's) is restored on leaving.
+
+    Around the builds of the factorizations below: each allocates arrays of tens of MB
+    (the dense blade Jacobian, 58 MB at 8 elements and 36 steps; the sparse pattern's
+    index arrays and values at 64 steps), new at every build and written once. Where the
+    kernel honours the hint by direct compaction (Linux's default transparent_hugepage
+    defrag = madvise), every first touch of a 2 MB page costs a compaction and a 2 MB
+    zeroing. Measured with perf on an elastic forward run (8 elements, 36 steps): the
+    kernel's clear_page under these builds took 0.6-1.2 s of a 6.7 s run with the hint,
+    0.2 s without, and the user time was the same either way (the LU gains nothing from
+    huge pages here)."""
+    if _SET_MADVISE_HUGEPAGE is None:
+        yield
+        return
+    previous = _SET_MADVISE_HUGEPAGE(False)
+    try:
+        yield
+    finally:
+        _SET_MADVISE_HUGEPAGE(previous)
 
 
 class DenseLU:
@@ -163,7 +203,8 @@ class SparseLU:
 
     def _factor(self):
         import scipy.sparse.linalg as spla
-        self._lu = spla.splu(self.matrix, permc_spec="COLAMD")
+        with small_pages():
+            self._lu = spla.splu(self.matrix, permc_spec="COLAMD")
 
     def __getstate__(self):
         return {"matrix": self.matrix, "perm": self.perm}
@@ -275,7 +316,8 @@ def blade_solver(problem, A, B, C, method: str = "auto", key=None):
     size = problem.nt * problem.ndof
     log = problem.linear_log
     if method == "dense" or (method == "auto" and size <= DIRECT_LIMIT):
-        lu = dense_factor(problem, A, B, C)
+        with small_pages():
+            lu = dense_factor(problem, A, B, C)
 
         def direct(rhs, rtol=0.0):
             log.append(("dense", None, True))
@@ -338,7 +380,8 @@ def blade_solver(problem, A, B, C, method: str = "auto", key=None):
                 notes.append(f"kept {name} {'too slow' if x is None else f'{achieved:.2e}'}")
             if name not in fresh:
                 try:
-                    fresh[name] = make(problem, A, B, C)
+                    with small_pages():
+                        fresh[name] = make(problem, A, B, C)
                 except (np.linalg.LinAlgError, RuntimeError, ValueError, MemoryError) as exc:
                     fresh[name] = None
                     notes.append(f"{name} failed to build ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")

@@ -138,12 +138,27 @@ class PeriodicProblem:
 
     def blade_jacobian(self, A, B, C):
         """Dense Jacobian of one blade's collocation residual, ordered (instant, dof):
-        J[t, i, u, j] = A_t[i, j] delta_tu + B_t[i, j] D1[t, u] + C_t[i, j] D2[t, u]."""
+        J[t, i, u, j] = A_t[i, j] delta_tu + B_t[i, j] D1[t, u] + C_t[i, j] D2[t, u].
+
+        Returned in Fortran order (a transposed view of JT[u, j, t, i]), filled in place one
+        column block u at a time: LAPACK's getrf factors it without a copy (lu_factor with
+        overwrite_a), and the assembly allocates the one (n_t ndof)^2 array instead of three
+        (the two broadcast products and their sum). Each fresh array of that size (58 MB at 8
+        elements, 36 steps) is new memory from the kernel, zeroed on first touch: the two
+        temporaries and LAPACK's copy were 0.8-1.2 s of kernel time in a 7 s elastic forward
+        run (measured with perf: clear_page under the broadcast multiply); see also
+        linear_solvers.small_pages."""
         nt, n = self.nt, self.ndof
-        J = B[:, :, None, :] * self.D1[:, None, :, None] + C[:, :, None, :] * self.D2[:, None, :, None]
+        JT = np.empty((nt, n, nt, n))                   # [u, j, t, i]
+        BT, CT = B.transpose(2, 0, 1), C.transpose(2, 0, 1)     # [j, t, i]
+        tmp = np.empty((n, nt, n))
+        for u in range(nt):
+            np.multiply(self.D1[:, u][None, :, None], BT, out=JT[u])
+            np.multiply(self.D2[:, u][None, :, None], CT, out=tmp)
+            JT[u] += tmp
         t = np.arange(nt)
-        J[t, :, t, :] += A
-        return J.reshape(nt * n, nt * n)
+        JT[t, :, t, :] += A.transpose(0, 2, 1)
+        return JT.reshape(nt * n, nt * n).T
 
     def blade_operator(self, A, B, C):
         """Matrix-free J v for one blade: [A_t B_t C_t] times [v_t, (D1 v)_t, (D2 v)_t] at

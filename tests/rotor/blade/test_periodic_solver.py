@@ -280,3 +280,46 @@ def test_hingeless_rotor_issue_case_agrees_with_dense_lu(monkeypatch, elements):
     dense = RotorModel(p).solve_periodic()
     assert dense.success
     agree(chained, dense)
+
+
+def test_blade_jacobian_is_the_collocation_formula_and_factorized_in_place():
+    # J[(t, i), (u, j)] = A_t[i, j] delta_tu + B_t[i, j] D1[t, u] + C_t[i, j] D2[t, u], checked
+    # entry by entry with plain loops (not the vectorized assembly); Fortran-ordered, so that
+    # the dense LU factors it without a copy of its (n_t ndof)^2 entries (linear_solvers.small_pages)
+    import scipy.linalg
+    rng = np.random.default_rng(3)
+    nt, n = 6, 4
+    pb = periodic.PeriodicProblem(1, nt, n, 40.0, None, None, 1.0)
+    A, B, C = (rng.standard_normal((nt, n, n)) for _ in range(3))
+    J = pb.blade_jacobian(A, B, C)
+    ref = np.zeros((nt * n, nt * n))
+    for t in range(nt):
+        for i in range(n):
+            for u in range(nt):
+                for j in range(n):
+                    ref[t * n + i, u * n + j] = ((A[t, i, j] if t == u else 0.0)
+                                                 + B[t, i, j] * pb.D1[t, u] + C[t, i, j] * pb.D2[t, u])
+    assert np.max(np.abs(J - ref)) <= 1e-14 * np.max(np.abs(ref))
+    assert J.flags.f_contiguous
+    lu, _ = scipy.linalg.lu_factor(J, overwrite_a=True, check_finite=False)
+    assert np.shares_memory(lu, J)
+
+
+@pytest.mark.parametrize("host_setting", [True, False])
+def test_small_pages_restores_the_host_processs_huge_page_hint(host_setting):
+    # linear_solvers.small_pages turns numpy's huge-page hint off inside and gives the process
+    # back its own setting, also when the block raises
+    switch = linear_solvers._SET_MADVISE_HUGEPAGE
+    if switch is None:
+        pytest.skip("this numpy has no huge-page switch")
+    before = switch(host_setting)
+    try:
+        with linear_solvers.small_pages():
+            assert switch(False) is False          # off inside (the call returns the setting)
+        assert switch(host_setting) is host_setting
+        with pytest.raises(RuntimeError):
+            with linear_solvers.small_pages():
+                raise RuntimeError("inside")
+        assert switch(host_setting) is host_setting
+    finally:
+        switch(before)
