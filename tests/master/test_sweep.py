@@ -78,7 +78,9 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     helicosim.run of the same point in a fresh process with the workers' one BLAS thread
     (bitwise; the assertion allows 1e-12 of the number)."""
     sweep = write_sweep(tmp_path, FOUR_POINTS + '[sweep]\nname = "four"\n')
+    t_before = time.time()
     res = run_sweep(sweep, tmp_path / "out", workers=2, fmu_dir=FMUS)
+    t_after = time.time()
     assert res.success and res.ran == 4 and res.skipped == 0
     table = pd.read_parquet(res.parquet)
     assert len(table) == 4 and list(table["status"]) == ["converged"] * 4
@@ -87,6 +89,12 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     # each point's CPU time in its worker (the worker process, all threads): positive, and at
     # most its wall time on the worker's cores (one compute thread; the others mostly wait)
     assert all(0 < c <= 2 * w for c, w in zip(table["cpu_time"], table["wall_time"]))
+    # the timeline: every point started and ended within the sweep, and the points of one
+    # worker (one thread) do not overlap
+    assert all(t_before <= s and s + w <= t_after for s, w in zip(table["start_time"], table["wall_time"]))
+    for _, rows in table.groupby("worker"):
+        spans = sorted(zip(rows["start_time"], rows["start_time"] + rows["wall_time"]))
+        assert all(e1 <= s2 for (_, e1), (s2, _) in zip(spans, spans[1:]))
     assert {"load", "build", "cluster", "run", "close", "results", "plots"} <= set(res.timing)
     assert all(t >= 0 for t in res.timing.values()) and sum(res.timing.values()) <= res.wall_time + 1e-6
     proc = subprocess.run([sys.executable, "-c", DIRECT, json.dumps([p.overrides for p in res.spec.points]),
