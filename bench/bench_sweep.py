@@ -16,6 +16,10 @@ Prints, per blade model:
   against the plain runs: end to end (cluster start, build check, shipping, results, plots)
   and inside the worker (the point's own wall time, and its CPU time, against its plain run:
   on a shared machine the CPU time is the steadier of the two);
+- the fixed cost of a sweep (the 1-worker sweep's time beyond the plain loop's) and the best
+  speed-up it allows (2 workers sharing the points perfectly, no contention for the cores:
+  sweep1 / (fixed + plain / 2)), beside Dask's own floor: a local cluster of 2 workers
+  started the sweep's way, one empty task each, closed, in a fresh process;
 - warm start (2 workers): the coupling iterations summed over the points, against cold, and
   the sweep's wall time against the cold 2-worker sweep (both have 2 chains or more to run
   in parallel): from the predecessor's junction motion (the default), and with
@@ -110,6 +114,18 @@ def child_sweep(sweep_toml: Path, workers: int, out: Path, fmus: Path, profiler:
                      for _, row in tab.iterrows()}}
 
 
+def child_floor(workers: int) -> dict:
+    """Dask's own fixed cost, in this (fresh) process: a local cluster started the sweep's way
+    (helicosim.sweep._start_fork_server and _start_client: forked workers, the sweep's worker
+    configuration), one empty task per worker, closed: no FMU, no point, no results, no plots."""
+    t = time.perf_counter()
+    forked = sweep_mod._start_fork_server()
+    client, cluster = sweep_mod._start_client(None, workers, forked)
+    client.gather(client.map(abs, range(workers), pure=False))
+    sweep_mod._close_cluster(client, cluster)
+    return {"wall": time.perf_counter() - t}
+
+
 def in_fresh_process(*args) -> tuple[dict, float]:
     """This script's child mode in a new process: (its JSON answer, the process's wall time)."""
     t = time.perf_counter()
@@ -150,6 +166,13 @@ def bench(blades: str, work: Path, fmus: Path, repeat: int, compare_profiler: bo
     out["speedup_range"] = (min(a["wall"] / b["wall"] for a, b in pairs), max(a["wall"] / b["wall"] for a, b in pairs))
     out["speedup_process"] = med(a["process"] / b["process"] for a, b in pairs)
     out["speedup_run"] = med(a["timing"]["run"] / b["timing"]["run"] for a, b in pairs)
+    # the sweep's fixed cost: the 1-worker sweep's time beyond its points' plain run time; with
+    # the same fixed cost and the points perfectly shared by 2 workers (no tail, no contention
+    # for the 2 cores), the 2-worker sweep takes fixed + plain / 2: the best speed-up possible
+    fixed = out["sweep1"] - t_plain
+    out["fixed"] = fixed
+    out["speedup_bound"] = out["sweep1"] / (fixed + t_plain / 2)
+    out["dask_floor"] = med(in_fresh_process("floor", 2)[0]["wall"] for _ in range(max(1, min(repeat, 3))))
     if compare_profiler:
         res, _ = in_fresh_process("sweep", cold, 1, work / f"{blades}-cold-1-profiler", fmus, "profiler")
         out["sweep1_profiler"] = res["wall"]
@@ -175,6 +198,8 @@ def main() -> None:
         a = json.loads(sys.argv[2])
         if a[0] == "plain":
             res = child_plain(a[1], Path(a[2]), Path(a[3]), Path(a[4]))
+        elif a[0] == "floor":
+            res = child_floor(int(a[1]))
         else:
             res = child_sweep(Path(a[1]), int(a[2]), Path(a[3]), Path(a[4]), profiler=len(a) > 5)
         print(json.dumps(res))
@@ -229,6 +254,9 @@ def main() -> None:
             lo, hi = r["speedup_range"]
             print(f"  speed-up 2 workers / 1 worker: run_sweep {r['speedup']:.2f} (pairs {lo:.2f}-{hi:.2f}); "
                   f"the whole process {r['speedup_process']:.2f}; the run phase alone {r['speedup_run']:.2f}")
+            print(f"  fixed cost of a sweep (1-worker sweep - plain loop): {r['fixed']:.2f} s; the best speed-up it "
+                  f"allows (the points perfectly shared, no contention): {r['speedup_bound']:.2f}; of it, Dask's own "
+                  f"floor (a local cluster of 2 forked workers started, 2 empty tasks, closed): {r['dask_floor']:.2f} s")
             if "sweep1_profiler" in r:
                 print(f"  sweep, 1 worker, Dask's profiler on {r['sweep1_profiler']:7.1f} s  point wall time in the "
                       f"worker {100 * r['inner1_profiler']:+.1f} %, CPU time {100 * r['cpu1_profiler']:+.1f} % over plain")

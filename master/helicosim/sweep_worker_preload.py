@@ -23,6 +23,15 @@ import fmpy.fmi2  # noqa: F401  (the master's FMI layer)
 
 from . import api  # noqa: F401  (helicosim.run)
 from . import sweep  # noqa: F401  (run_point)
+# what helicosim.run imports only when it runs (its first point otherwise): the coupling,
+# the MCAP log, the FMU readers and their XML, the summary; pythonfmu, which the FMUs' slave
+# classes import from the worker's environment (measured: 0.045 s of the first point)
+from . import acceleration, contract, convergence, coupling, fmu, interface_inertia  # noqa: F401,E402
+from . import mcap_log, periodic_fmus, receptance, summary, trim  # noqa: F401,E402
+import fmpy.validation  # noqa: F401,E402
+import lxml.etree  # noqa: F401,E402
+import mcap.writer  # noqa: F401,E402
+import pythonfmu.fmi2slave  # noqa: F401,E402
 
 # The fork server restores in each child the SIGINT disposition it found when its preload
 # ended, and a forked worker would otherwise take Python's default handler: a Ctrl-C in the
