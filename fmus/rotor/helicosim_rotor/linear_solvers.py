@@ -37,9 +37,16 @@ DENSE_LIMIT = 3000
 # coefficient harmonics kept in the banded harmonic-balance preconditioner
 BANDWIDTH = 3
 # a kept (stale) preconditioner is used while GMRES needs at most this many iterations
-# with it; beyond, a fresh one (one LU) is cheaper than the extra iterations (measured on
-# coupled forward flight: 6 and 12 alike, 25 about 20 % slower)
-STALE_GMRES_LIMIT = 12
+# with it; beyond, a fresh one (one LU) is cheaper than the extra iterations: a fresh LU
+# of the current matrix serves every later right-hand side of its linearization in 1-2
+# iterations (the rotor's derivative alone solves 30). Measured (rotor FMU time of coupled
+# runs, one BLAS thread, 2 runs each, after the in-place dense assembly): 12 -> 4 took
+# forward.toml 5.0-5.5 -> 3.9-4.4 s, forward-stiff 4.5-4.8 -> 3.7-4.0 s, forward-trimmed
+# 8.7-9.0 -> 7.7-8.2 s, forward at 64 steps (the sparse LU) 21.2-21.7 -> 16.3-16.7 s,
+# hingeless-forward 7.2-7.7 -> 6.7-6.9 s, hover unchanged; 6 was as fast as 4, and so was
+# keeping 12 but building a fresh one after a kept one had needed more than 2-3 iterations
+# (before the in-place assembly, when an LU cost more, 6 and 12 had been alike)
+STALE_GMRES_LIMIT = 4
 
 
 def _hugepage_switch():
