@@ -68,15 +68,16 @@ def small_pages():
     """Within: numpy's new arrays without its huge-page hint; the hint's setting (the host
     process's) is restored on leaving.
 
-    Around the builds of the factorizations below: each allocates arrays of tens of MB
-    (the dense blade Jacobian, 58 MB at 8 elements and 36 steps; the sparse pattern's
-    index arrays and values at 64 steps), new at every build and written once. Where the
+    Around the assembly of the dense blade Jacobian (dense_factor): 58 MB at 8 elements and
+    36 steps, new at every factorization, written once and factored in place. Where the
     kernel honours the hint by direct compaction (Linux's default transparent_hugepage
     defrag = madvise), every first touch of a 2 MB page costs a compaction and a 2 MB
-    zeroing. Measured with perf on an elastic forward run (8 elements, 36 steps): the
-    kernel's clear_page under these builds took 0.6-1.2 s of a 6.7 s run with the hint,
-    0.2 s without, and the user time was the same either way (the LU gains nothing from
-    huge pages here)."""
+    zeroing. Measured with perf on an elastic forward run: the kernel's clear_page under this
+    assembly took 0.6-1.2 s of a 6.7 s run with the hint, 0.2 s without, and the user time
+    was the same either way (the LU gains nothing from huge pages here). Not around the
+    sparse LU's builds: there the effect was mixed (a coupled run at 64 steps lost 1.6 s of
+    kernel time with it, but an isolated solve after other solves in the same process ran
+    3 s slower; docs/performance.md)."""
     if _SET_MADVISE_HUGEPAGE is None:
         yield
         return
@@ -192,8 +193,9 @@ def dense_factor(problem, A, B, C):
     """Dense LU of one blade's collocation Jacobian (picklable). Double precision: a
     single-precision LU is not accurate enough as preconditioner for the stiff axial
     DOFs (GMRES stalls near 1e-7)."""
-    return DenseLU(scipy.linalg.lu_factor(problem.blade_jacobian(A, B, C), overwrite_a=True,
-                                          check_finite=False))
+    with small_pages():
+        J = problem.blade_jacobian(A, B, C)
+    return DenseLU(scipy.linalg.lu_factor(J, overwrite_a=True, check_finite=False))
 
 
 class SparseLU:
@@ -210,8 +212,7 @@ class SparseLU:
 
     def _factor(self):
         import scipy.sparse.linalg as spla
-        with small_pages():
-            self._lu = spla.splu(self.matrix, permc_spec="COLAMD")
+        self._lu = spla.splu(self.matrix, permc_spec="COLAMD")
 
     def __getstate__(self):
         return {"matrix": self.matrix, "perm": self.perm}
@@ -323,8 +324,7 @@ def blade_solver(problem, A, B, C, method: str = "auto", key=None):
     size = problem.nt * problem.ndof
     log = problem.linear_log
     if method == "dense" or (method == "auto" and size <= DIRECT_LIMIT):
-        with small_pages():
-            lu = dense_factor(problem, A, B, C)
+        lu = dense_factor(problem, A, B, C)
 
         def direct(rhs, rtol=0.0):
             log.append(("dense", None, True))
@@ -387,8 +387,7 @@ def blade_solver(problem, A, B, C, method: str = "auto", key=None):
                 notes.append(f"kept {name} {'too slow' if x is None else f'{achieved:.2e}'}")
             if name not in fresh:
                 try:
-                    with small_pages():
-                        fresh[name] = make(problem, A, B, C)
+                    fresh[name] = make(problem, A, B, C)
                 except (np.linalg.LinAlgError, RuntimeError, ValueError, MemoryError) as exc:
                     fresh[name] = None
                     notes.append(f"{name} failed to build ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
