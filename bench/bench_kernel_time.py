@@ -33,15 +33,12 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_startup import env as tree_env  # noqa: E402  (a tree's packages first on the path)
 
 
 def env(tree: Path, extra: dict) -> dict:
-    """The environment of a cosim process of `tree`: its own packages first on the path."""
-    e = dict(os.environ, **extra)
-    own = [str(tree / d) for d in ("master", "fmus/rotor", "fmus/fuselage", "fmus/common")]
-    e["PYTHONPATH"] = os.pathsep.join(own + [p for p in e.get("PYTHONPATH", "").split(os.pathsep)
-                                             if p and p not in own])
-    return e
+    return dict(tree_env(tree), **extra)
 
 
 def measure(cmd: list[str], environ: dict, cwd: Path) -> dict:
