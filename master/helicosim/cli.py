@@ -305,6 +305,9 @@ def cmd_sweep(args) -> int:
             bar.update(task, completed=data["skipped"])
             if data["skipped"]:
                 display.console.print(f"resume: {data['skipped']} of {data['total']} points done")
+            if data.get("stale"):
+                display.console.print(f"resume: {data['stale']} converged points run again: their FMUs "
+                                      "changed since (an airframe file, the model version)")
             display.console.print(f"{data['workers']} workers")
         elif event == "update":
             eta = data["eta"]

@@ -464,6 +464,9 @@ class SweepResult:
     csv: Path
     plots: list[Path] = field(default_factory=list)
     wall_time: float = 0.0
+    # points an earlier run had converged with other FMUs (another airframe file content,
+    # another model version: the rows' rotor_fmu / fuselage_fmu hashes), run again
+    stale: int = 0
     # the client's phases [s]: load (the sweep file and every point's scenario), build (the
     # fork server's start and the FMU builds or their hash check), cluster (start or connect),
     # run (submission to the last result), preload (waiting for the background imports of
@@ -640,12 +643,48 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     points_dir = out / "points"
     by_id = {p.id: p for p in spec.points}
 
-    # resume: converged points are done
-    done: dict[str, dict] = {}
+    # resume: a point is done if an earlier run converged it with the FMUs of this run (their
+    # content hashes, in its row): a changed airframe file or model version redoes it
+    rows = {p.id: _read_row(points_dir / p.id) for p in spec.points}
+    maybe_todo = any(r is None or r.get("status") != "converged" for r in rows.values())
+    # first, when there is work: the fork server imports the workers' stack while this
+    # process checks the FMUs, imports Dask and starts the scheduler
+    forked = scheduler is None and maybe_todo and _start_fork_server()
+    fmu_dir = Path(fmu_dir)
+    rotor_path = Path(build.build_rotor(fmu_dir)).resolve()
+    fuselage_paths: dict[str, Path] = {}
+    by_airframe: dict[str, Path] = {}      # one build (or check) per distinct airframe
     for p in spec.points:
-        r = _read_row(points_dir / p.id)
+        sc = p.scenario
+        if sc.configuration != "coupled":
+            continue
+        if sc["fuselage.fmu"] is not None:
+            fuselage_paths[p.id] = Path(sc["fuselage.fmu"]).resolve()
+        else:
+            af = str(sc["fuselage.airframe"])
+            if af not in by_airframe:
+                by_airframe[af] = Path(build.build_fuselage(sc["fuselage.airframe"], fmu_dir)).resolve()
+            fuselage_paths[p.id] = by_airframe[af]
+    digests: dict[Path, str] = {}
+
+    def digest(path: Path | None) -> str:
+        if path is None:
+            return ""
+        if path not in digests:
+            digests[path] = sha256_file(path)[:16]
+        return digests[path]
+
+    provenance = {p.id: {"rotor_fmu": digest(rotor_path), "fuselage_fmu": digest(fuselage_paths.get(p.id))}
+                  for p in spec.points}
+    done: dict[str, dict] = {}
+    stale = 0
+    for p in spec.points:
+        r = rows[p.id]
         if r is not None and r.get("status") == "converged":
-            done[p.id] = r
+            if all(r.get(k) == v for k, v in provenance[p.id].items()):
+                done[p.id] = r
+            else:
+                stale += 1
     todo = [p for p in spec.points if p.id not in done]
     skipped = len(done)
 
@@ -654,25 +693,8 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     preload = closer = None
     finished_run = False
     if todo:
-        # first: the fork server imports the workers' stack while this process checks the
-        # FMUs, imports Dask and starts the scheduler
-        forked = scheduler is None and _start_fork_server()
-        fmu_dir = Path(fmu_dir)
-        rotor_path = Path(build.build_rotor(fmu_dir)).resolve()
-        fuselage_paths: dict[str, Path] = {}
-        by_airframe: dict[str, Path] = {}      # one build (or check) per distinct airframe
-        for p in todo:
-            sc = p.scenario
-            if sc.configuration != "coupled":
-                continue
-            if sc["fuselage.fmu"] is not None:
-                fuselage_paths[p.id] = Path(sc["fuselage.fmu"]).resolve()
-            else:
-                af = str(sc["fuselage.airframe"])
-                if af not in by_airframe:
-                    by_airframe[af] = Path(build.build_fuselage(sc["fuselage.airframe"], fmu_dir)).resolve()
-                fuselage_paths[p.id] = by_airframe[af]
-
+        if not forked and scheduler is None:
+            forked = _start_fork_server()
         phase("build")
         client, cluster = _start_client(scheduler, workers, forked)
         phase("cluster")
@@ -693,7 +715,8 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
             from distributed import Event
             stop_event = Event(stop_name, client=client)
             nthreads = sum(client.nthreads().values()) or 1
-            emit("start", {"total": len(spec.points), "skipped": skipped, "workers": nthreads})
+            emit("start", {"total": len(spec.points), "skipped": skipped, "stale": stale,
+                           "workers": nthreads})
 
             waiting = {p.id for p in todo}
             futures: dict[Any, str] = {}
@@ -708,8 +731,8 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                         jac = _read_junction(points_dir / p.previous, "rotor_jacobian.json")
                         jac_from = p.previous if jac is not None else None
                 task = {"dir": str(points_dir / p.id), "scenario": p.scenario,
-                        "row": _base_row(spec, p, warm_from, jac_from), "stop_event": stop_name,
-                        "rotor_jacobian0": jac}
+                        "row": dict(_base_row(spec, p, warm_from, jac_from), **provenance[p.id]),
+                        "stop_event": stop_name, "rotor_jacobian0": jac}
                 fus = fuselage_paths.get(p.id)
                 fut = client.submit(run_point, task, ref(rotor_path),
                                     ref(fus) if fus is not None else None, junction0,
@@ -783,7 +806,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                                 if q.id in waiting and q.previous == pid:
                                     release(q)
                             continue
-                        row = _base_row(spec, p, None)
+                        row = dict(_base_row(spec, p, None), **provenance[p.id])
                         row.update(status="failed", converged=False,
                                    message=f"worker failed: {exc.__class__.__name__}: {exc}"[:2000],
                                    wall_time=None, cpu_time=None, start_time=None, worker=None)
@@ -852,7 +875,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
     return SweepResult(spec=spec, directory=out, table=table, ran=ran, skipped=skipped,
                        failed=n_failed, missing=missing, interrupted=interrupted, parquet=parquet,
                        csv=csv, plots=plots, wall_time=time.perf_counter() - t_start, timing=timing,
-                       cpu_timing=cpu_timing)
+                       cpu_timing=cpu_timing, stale=stale)
 
 
 # --------------------------------------------------------------------------- outputs

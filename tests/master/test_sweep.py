@@ -287,6 +287,43 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def test_resume_reruns_the_points_whose_fmus_changed(tmp_path):
+    # Every row records the content hashes of the FMUs it was computed with (rotor_fmu,
+    # fuselage_fmu): on resume, a converged point counts as done only with the FMUs of this
+    # run. Edit one airframe file between two runs (its fuselage FMU is rebuilt): only that
+    # airframe's point runs again. A row without the hashes (an older sweep's) runs again too.
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    text = (AIRFRAMES / "shaft-only.toml").read_text()
+    a.write_text(text)
+    b.write_text(text)
+    sweep = write_sweep(tmp_path, f'[grid]\n"fuselage.airframe" = {json.dumps([str(a), str(b)])}\n',
+                        scenario=HOVER_RIGID)
+    out, fmus = tmp_path / "out", tmp_path / "fmus"
+    first = run_sweep(sweep, out, workers=1, fmu_dir=fmus)
+    assert first.success and (first.ran, first.skipped, first.stale) == (2, 0, 0)
+    t1 = pd.read_parquet(first.parquet)
+    assert t1["rotor_fmu"].nunique() == 1 and len(t1["rotor_fmu"][0]) == 16
+    assert t1["fuselage_fmu"][0] != t1["fuselage_fmu"][1]      # two FMUs (their names differ)
+    row_a = out / "points" / t1["id"][0] / "row.json"
+    stamp = row_a.stat().st_mtime_ns
+    assert "m = 120.0" in text
+    b.write_text(text.replace("m = 120.0", "m = 150.0", 1))      # a heavier gearbox in b
+    second = run_sweep(sweep, out, workers=1, fmu_dir=fmus)
+    assert second.success and (second.ran, second.skipped, second.stale) == (1, 1, 1)
+    assert row_a.stat().st_mtime_ns == stamp                    # a's point was not run again
+    t2 = pd.read_parquet(second.parquet)
+    assert t2["fuselage_fmu"][0] == t1["fuselage_fmu"][0]
+    assert t2["fuselage_fmu"][1] != t1["fuselage_fmu"][1]
+    assert t2["hub.Fz.mean"][1] != t1["hub.Fz.mean"][1] or t2["iterations"][1] != t1["iterations"][1] \
+        or t2["hub.Fx.nbrev"][1] != t1["hub.Fx.nbrev"][1]      # b's point was computed anew
+    old = json.loads(row_a.read_text())
+    del old["rotor_fmu"], old["fuselage_fmu"]
+    row_a.write_text(json.dumps(old))
+    third = run_sweep(sweep, out, workers=1, fmu_dir=fmus)
+    assert (third.ran, third.skipped, third.stale) == (1, 1, 1)
+    assert "rotor_fmu" in json.loads(row_a.read_text())
+
+
 def test_existing_cluster_by_address(tmp_path):
     """A dask scheduler and a dask worker started as separate processes; cosim sweep
     --scheduler runs on them (the FMUs shipped as bytes to the worker)."""
