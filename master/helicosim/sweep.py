@@ -705,7 +705,7 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
             def ref(path: Path):
                 if path not in refs:
                     if mode == "bytes":
-                        data = (path.name, sha256_file(path)[:16], path.read_bytes())
+                        data = (path.name, digest(path), path.read_bytes())
                         refs[path] = client.scatter(data, broadcast=True)
                     else:
                         refs[path] = str(path)
