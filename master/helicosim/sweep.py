@@ -687,15 +687,15 @@ def run_sweep(sweep, out_dir=None, *, scheduler: str | None = None, workers: int
                 stale += 1
     todo = [p for p in spec.points if p.id not in done]
     skipped = len(done)
+    phase("build")
 
     ran = 0
     interrupted = False
     preload = closer = None
     finished_run = False
     if todo:
-        if not forked and scheduler is None:
+        if not forked and scheduler is None:     # only stale points: not started above
             forked = _start_fork_server()
-        phase("build")
         client, cluster = _start_client(scheduler, workers, forked)
         phase("cluster")
         try:
