@@ -90,11 +90,16 @@ def test_every_row_equals_a_direct_run_of_its_point(tmp_path):
     # most its wall time on the worker's cores (one compute thread; the others mostly wait)
     assert all(0 < c <= 2 * w for c, w in zip(table["cpu_time"], table["wall_time"]))
     # the timeline: every point started and ended within the sweep, and the points of one
-    # worker (one thread) do not overlap
-    assert all(t_before <= s and s + w <= t_after for s, w in zip(table["start_time"], table["wall_time"]))
+    # worker (one thread) do not overlap. start_time is the wall clock, wall_time a monotonic
+    # interval: the wall clock is disciplined (measured here: 4 ms slower than the monotonic
+    # clock over one 1 s point), so the ends are compared with a margin of 50 ms, far below a
+    # rigid-blade point (0.2-0.8 s) that two overlapping points would share
+    eps = 0.05
+    assert all(t_before - eps <= s and s + w <= t_after + eps
+               for s, w in zip(table["start_time"], table["wall_time"]))
     for _, rows in table.groupby("worker"):
         spans = sorted(zip(rows["start_time"], rows["start_time"] + rows["wall_time"]))
-        assert all(e1 <= s2 for (_, e1), (s2, _) in zip(spans, spans[1:]))
+        assert all(e1 <= s2 + eps for (_, e1), (s2, _) in zip(spans, spans[1:])), spans
     assert {"load", "build", "cluster", "run", "close", "results", "plots"} <= set(res.timing)
     assert all(t >= 0 for t in res.timing.values()) and sum(res.timing.values()) <= res.wall_time + 1e-6
     proc = subprocess.run([sys.executable, "-c", DIRECT, json.dumps([p.overrides for p in res.spec.points]),
