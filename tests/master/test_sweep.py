@@ -308,7 +308,7 @@ def test_resume_reruns_the_points_whose_fmus_changed(tmp_path):
     assert first.success and (first.ran, first.skipped, first.stale) == (2, 0, 0)
     t1 = pd.read_parquet(first.parquet)
     assert t1["rotor_fmu"].nunique() == 1 and len(t1["rotor_fmu"][0]) == 16
-    assert t1["fuselage_fmu"][0] != t1["fuselage_fmu"][1]      # two FMUs (their names differ)
+    assert t1["fuselage_fmu"][0] != t1["fuselage_fmu"][1]      # one FMU file per airframe file
     row_a = out / "points" / t1["id"][0] / "row.json"
     stamp = row_a.stat().st_mtime_ns
     assert "m = 120.0" in text
